@@ -18,7 +18,8 @@ import csv
 import json
 
 from hilbert_coverage_ros.policy import load_policy
-from hilbert_coverage_ros.rl.train import main
+from hilbert_coverage_ros.rl.ppo import PPOConfig
+from hilbert_coverage_ros.rl.train import DQN_GAMMA, main
 import numpy as np
 import pytest
 
@@ -70,6 +71,15 @@ def test_ablation_flags_change_the_variant(tmp_path):
     assert meta['algorithm'] == 'hdqn-no-aug-no-shaping'
     assert meta['training']['variant']['guided_exploration']
     assert meta['observation']['features'] == []
+
+
+@pytest.mark.parametrize('algo, gamma', [('hdqn', DQN_GAMMA), ('hppo', PPOConfig.gamma)])
+def test_shaping_discounts_with_the_learners_gamma(tmp_path, algo, gamma):
+    steps = '300' if algo == 'hdqn' else '256'
+    assert run(tmp_path, '--algo', algo, '--steps', steps, '--name', 'g') == 0
+    training = load_policy(tmp_path / 'pol' / 'g').metadata['training']
+    assert training['algorithm_config']['gamma'] == gamma
+    assert training['env_config']['shaping_gamma'] == gamma
 
 
 def test_bad_settings_exit_2(tmp_path, capsys):

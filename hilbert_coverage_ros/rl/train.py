@@ -54,6 +54,10 @@ ALGOS = ('dqn', 'ppo', 'hdqn', 'hppo')
 EVAL_SEED = 100  # evaluation.evaluate seed during training: maps 1100 + k (held out)
 SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
 # Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
+# The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
+# return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins (docs/results.md).
+DQN_GAMMA = 0.9
+
 PAPER_DEVIATIONS = (
     'one shared policy is trained per run with --agents robots on --grid maps (plus '
     '--small-envs one-robot 5x5 maps) and evaluated at every team size; the paper trains per '
@@ -68,8 +72,10 @@ PAPER_DEVIATIONS = (
     'behaviour mixture probability',
     'DQN: replay 100,000, learning starts at 5,000, one TD step per 8 samples, MSE loss, '
     'grad-norm clip 10, target copy every 1,000 samples, eps 0.3 -> 0.05 over half the steps',
+    'discount (the paper gives none): gamma 0.99 for PPO, 0.9 for DQN (at 0.99 its Q-values '
+    'overestimate and the greedy policy stays put)',
     'shaping: Phi(h) = alpha * h with alpha 1 on the normalised obstacle-aware Hilbert index, '
-    'gamma 0.99',
+    'with the learner\'s gamma',
     'evaluation summaries are greedy (argmax) policies',
 )
 
@@ -139,16 +145,21 @@ def small_config(cfg: EnvConfig, seed: int) -> EnvConfig:
                        start='random', map_seed=seed * 100 + 50, map_pool=16)
 
 
-def make_agent(args, v: dict, env, spec: NetworkSpec):
-    """Instantiate the learner with the paper's settings."""
+def algorithm_config(args, v: dict):
+    """The learner's settings: the paper's where it gives them (see PAPER_DEVIATIONS)."""
     if v['family'] == 'ppo':
-        cfg = PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                        guided_eps=0.3 if v['guided_exploration'] else 0.0,
-                        guided_log_prob=args.guided_log_prob)
-        return PPO(env, spec, cfg), cfg
-    cfg = DQNConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                    guided=v['guided_exploration'])
-    return DQN(env, spec, cfg), cfg
+        return PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
+                         guided_eps=0.3 if v['guided_exploration'] else 0.0,
+                         guided_log_prob=args.guided_log_prob)
+    return DQNConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
+                     gamma=DQN_GAMMA, guided=v['guided_exploration'])
+
+
+def make_agent(algo_cfg, env, spec: NetworkSpec):
+    """Instantiate the learner for ``algo_cfg`` (a PPOConfig or a DQNConfig)."""
+    if isinstance(algo_cfg, PPOConfig):
+        return PPO(env, spec, algo_cfg)
+    return DQN(env, spec, algo_cfg)
 
 
 def evaluate_greedy(model: torch.nn.Module, config: EnvConfig, episodes: int,
@@ -217,8 +228,8 @@ class Logger:
 def train(args) -> dict:
     """Run one training; return the policy metadata written."""
     v = variant(args)
-    gamma = PPOConfig.gamma if v['family'] == 'ppo' else DQNConfig.gamma
-    cfg = env_config(args, v, gamma)
+    algo_cfg = algorithm_config(args, v)
+    cfg = env_config(args, v, algo_cfg.gamma)
     parts = [CoverageVecEnv(cfg, args.envs, seed=args.seed)]
     if args.small_envs:
         parts.append(CoverageVecEnv(small_config(cfg, args.seed), args.small_envs,
@@ -226,7 +237,7 @@ def train(args) -> dict:
     env = parts[0] if len(parts) == 1 else ConcatVecEnv(parts)
     spec = NetworkSpec(extra_features=cfg.observation_width - 4 * cfg.view_size ** 2,
                        grid_size=cfg.view_size)
-    agent, algo_cfg = make_agent(args, v, env, spec)
+    agent = make_agent(algo_cfg, env, spec)
     log_dir = Path(args.log_dir or Path('runs') / args.name)
     ckpt = log_dir / 'checkpoint'
     resume_step = None
