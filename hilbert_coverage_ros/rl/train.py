@@ -75,7 +75,7 @@ PAPER_DEVIATIONS = (
     'discount (the paper gives none): gamma 0.99 for PPO, 0.9 for DQN (at 0.99 its Q-values '
     'overestimate and the greedy policy stays put)',
     'shaping: Phi(h) = alpha * h with alpha 1 on the normalised obstacle-aware Hilbert index, '
-    'with the learner\'s gamma',
+    "with the learner's gamma",
     'evaluation summaries are greedy (argmax) policies',
 )
 
@@ -146,7 +146,7 @@ def small_config(cfg: EnvConfig, seed: int) -> EnvConfig:
 
 
 def algorithm_config(args, v: dict):
-    """The learner's settings: the paper's where it gives them (see PAPER_DEVIATIONS)."""
+    """Return the learner's settings: the paper's where it gives them (see PAPER_DEVIATIONS)."""
     if v['family'] == 'ppo':
         return PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
                          guided_eps=0.3 if v['guided_exploration'] else 0.0,
