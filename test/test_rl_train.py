@@ -85,6 +85,10 @@ def test_shaping_discounts_with_the_learners_gamma(tmp_path, algo, gamma):
 def test_bad_settings_exit_2(tmp_path, capsys):
     assert run(tmp_path, '--algo', 'ppo', '--steps', '300', '--name', 'x', '--resume') == 2
     assert 'checkpoint' in capsys.readouterr().err
+    assert run(tmp_path, '--algo', 'dqn', '--steps', '300', '--name', 'x', '--gamma', '1') == 2
+    assert '--gamma' in capsys.readouterr().err
+    assert run(tmp_path, '--algo', 'hppo', '--name', 'x', '--guided-eps', '-0.1') == 2
+    assert '--guided-eps' in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(['--algo', 'sac', '--name', 'x'])
 

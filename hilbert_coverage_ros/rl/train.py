@@ -57,6 +57,7 @@ SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
 # The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
 # return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins (docs/results.md).
 DQN_GAMMA = 0.9
+GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
 
 PAPER_DEVIATIONS = (
     'one shared policy is trained per run with --agents robots on --grid maps (plus '
@@ -107,6 +108,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--eval-episodes', type=int, default=2)
     p.add_argument('--final-eval-episodes', type=int, default=5)
     p.add_argument('--shaping-alpha', type=float, default=1.0)
+    p.add_argument('--gamma', type=float, default=None,
+                   help=f'discount; default {PPOConfig.gamma} for PPO, {DQN_GAMMA} for DQN')
+    p.add_argument('--guided-eps', type=float, default=GUIDED_EPS,
+                   help="H-PPO's initial curve-guided action probability (H-DQN's is its "
+                   'eps-greedy schedule)')
     p.add_argument('--guided-log-prob', choices=['mixture', 'policy'], default='mixture')
     p.add_argument('--threads', type=int, default=1, help='torch threads')
     p.add_argument('--no-progress', action='store_true', help='no tqdm bar')
@@ -147,12 +153,18 @@ def small_config(cfg: EnvConfig, seed: int) -> EnvConfig:
 
 def algorithm_config(args, v: dict):
     """Return the learner's settings: the paper's where it gives them (see PAPER_DEVIATIONS)."""
+    if args.gamma is not None and not 0.0 < args.gamma < 1.0:
+        raise ValueError(f'--gamma must lie in (0, 1), got {args.gamma}')
+    if not 0.0 <= args.guided_eps <= 1.0:
+        raise ValueError(f'--guided-eps must lie in [0, 1], got {args.guided_eps}')
+    guided_eps = args.guided_eps if v['guided_exploration'] else 0.0
     if v['family'] == 'ppo':
         return PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                         guided_eps=0.3 if v['guided_exploration'] else 0.0,
+                         gamma=args.gamma or PPOConfig.gamma, guided_eps=guided_eps,
+                         guided_eps_min=min(PPOConfig.guided_eps_min, guided_eps),
                          guided_log_prob=args.guided_log_prob)
     return DQNConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                     gamma=DQN_GAMMA, guided=v['guided_exploration'])
+                     gamma=args.gamma or DQN_GAMMA, guided=v['guided_exploration'])
 
 
 def make_agent(algo_cfg, env, spec: NetworkSpec):
