@@ -62,3 +62,35 @@ def test_tables_and_plots(tmp_path, capsys):
         assert (tmp_path / 'img' / name).stat().st_size > 1000
     assert main(['tables', '--json', str(tmp_path / 'missing.json')]) == 2
     assert 'rl.report: error' in capsys.readouterr().err
+
+
+def test_seeds_summary_and_comparison(tmp_path, capsys):
+    def result(method, agents, coverage, redundancy):
+        return {'method': method, 'agents': agents, 'grid': 64, 'coverage_ratio': coverage,
+                'redundancy': redundancy}
+
+    results = [result('ppo', 4, 0.50, 3.0), result('ppo_s2', 4, 0.60, 2.8),
+               result('hppo', 4, 0.80, 2.0), result('hppo_s2', 4, 0.90, 1.8),
+               result('hppo_s2', 8, 0.40, 4.0), result('ppo', 8, 0.70, 2.0),
+               result('ppo_s2', 32, 0.1, 9.0)]
+    path = tmp_path / 'eval.json'
+    path.write_text(json.dumps({'results': results}))
+    out = tmp_path / 'seeds.json'
+    assert main(['seeds', '--json', str(path), '--group', 'ppo=ppo,ppo_s*', '--group',
+                 'hppo=hppo*', '--compare', 'hppo:ppo', '--out-json', str(out)]) == 0
+    text = capsys.readouterr().out
+    document = json.loads(out.read_text())
+    four = {r['group']: r for r in document['seeds'] if r['agents'] == 4}
+    assert four['ppo']['n'] == 2 and four['ppo']['coverage_ratio']['mean'] == 0.55
+    low, high = four['hppo']['coverage_ratio']['ci_low'], four['hppo']['coverage_ratio'][
+        'ci_high']
+    assert low < 0.85 < high
+    by_agents = {c['agents']: c for c in document['comparisons']}
+    assert by_agents[4]['better'] and not by_agents[8]['better']
+    assert math.isclose(by_agents[4]['coverage_ratio']['difference'], 0.3)
+    assert by_agents[8]['coverage_ratio']['p'] is None  # one seed each: no test
+    assert '| hppo:ppo | 4 | +0.300' in text and '| hppo:ppo | 8 | -0.300 (n/a)' in text
+    assert main(['seeds', '--json', str(path), '--group', 'dqn=dqn*']) == 2
+    assert 'dqn' in capsys.readouterr().err
+    assert main(['seeds', '--json', str(path), '--group', 'ppo=ppo', '--compare',
+                 'hppo:ppo']) == 2

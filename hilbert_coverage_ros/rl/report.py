@@ -20,6 +20,9 @@ Reports from training logs and ``rl.evaluate`` JSON: T_conv over seeds, paper ta
   against training steps), mean over seeds with a 95 % t-interval.
 * ``... tables --json EVAL.json [...] [--markdown F]``: Table I (coverage ratio) and Table II
   (redundancy) for the given methods next to the paper's numbers.
+* ``... seeds --json EVAL.json [...] --group ppo='ppo,ppo_s*' --group ... [--compare hppo:ppo]``:
+  one number per training seed (its mean over episodes), then per team size the mean over seeds
+  with a 95 % t-interval, and for each ``H:BASE`` pair the differences with Welch's t-test.
 * ``... plots --json EVAL.json [...] --out-dir docs/img [--run label=GLOB ...]
   [--ablation METHOD ...]``: reward / coverage / redundancy vs agent count, the 8-agent ablation
   bars, and learning curves (evaluation coverage vs steps, mean over seeds).
@@ -27,6 +30,7 @@ Reports from training logs and ``rl.evaluate`` JSON: T_conv over seeds, paper ta
 
 import argparse
 import csv
+import fnmatch
 import glob
 import json
 import math
@@ -37,6 +41,7 @@ from typing import Optional
 from hilbert_coverage_ros import metrics
 from hilbert_coverage_ros.cli import OneLineErrorParser
 import numpy as np
+from scipy import stats
 
 # Paper, Tables I and II (64x64), by method and team size.
 PAPER_COVERAGE = {'DQN': (0.676, 0.729, 0.721, 0.589), 'H-DQN': (0.831, 0.882, 0.890, 0.895),
@@ -154,6 +159,119 @@ def paper_tables(results: list, methods: list, grid: int = 64) -> str:
     return '\n'.join(out)
 
 
+SEED_METRICS = ('coverage_ratio', 'redundancy')
+
+
+def parse_groups(specs: list) -> dict:
+    """``label=PATTERN[,PATTERN...]`` strings -> {label: [fnmatch patterns of method names]}."""
+    groups = {}
+    for spec in specs:
+        label, sep, patterns = spec.partition('=')
+        if not sep or not label or not patterns:
+            raise ValueError(f'--group must be LABEL=PATTERN[,PATTERN...], got {spec!r}')
+        groups[label] = patterns.split(',')
+    return groups
+
+
+def _interval(values: np.ndarray, confidence: float = 0.95) -> tuple:
+    mean = float(values.mean())
+    if values.size < 2:
+        return mean, None, None
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, values.size - 1)
+                 * values.std(ddof=1) / math.sqrt(values.size))
+    return mean, mean - half, mean + half
+
+
+def seed_summary(results: list, groups: dict, grid: int = 64) -> list:
+    """
+    Per group and team size: the seeds' values and their mean with a 95 % t-interval.
+
+    Each result (one policy = one training seed) contributes its episode mean; a group whose
+    patterns match no result on ``grid`` is an error.
+    """
+    rows = []
+    for label, patterns in groups.items():
+        mine = [r for r in results if r['grid'] == grid
+                and any(fnmatch.fnmatchcase(r['method'], p) for p in patterns)]
+        if not mine:
+            raise ValueError(f'--group {label}: no {grid}x{grid} result matches {patterns}')
+        for agents in sorted({r['agents'] for r in mine}):
+            seeds = sorted((r for r in mine if r['agents'] == agents),
+                           key=lambda r: r['method'])
+            row = {'group': label, 'agents': agents, 'grid': grid,
+                   'methods': [r['method'] for r in seeds], 'n': len(seeds)}
+            for key in SEED_METRICS:
+                values = np.array([r[key] for r in seeds], dtype=np.float64)
+                mean, low, high = _interval(values)
+                row[key] = {'values': values.tolist(), 'mean': mean, 'ci_low': low,
+                            'ci_high': high}
+            rows.append(row)
+    return rows
+
+
+def compare_groups(rows: list, pairs: list) -> list:
+    """
+    ``H:BASE`` pairs -> per team size: differences of the seed means and Welch's t-test p.
+
+    ``better`` is true where H has the higher coverage ratio and the lower redundancy.
+    """
+    by_key = {(r['group'], r['agents']): r for r in rows}
+    out = []
+    for pair in pairs:
+        mine, sep, base = pair.partition(':')
+        if not sep or not any(g == mine for g, _ in by_key) or not any(
+                g == base for g, _ in by_key):
+            raise ValueError(f'--compare must be H:BASE of two --group labels, got {pair!r}')
+        for agents in sorted(a for g, a in by_key if g == mine):
+            if (base, agents) not in by_key:
+                continue
+            a, b = by_key[(mine, agents)], by_key[(base, agents)]
+            row = {'compare': pair, 'agents': agents}
+            for key in SEED_METRICS:
+                va, vb = np.array(a[key]['values']), np.array(b[key]['values'])
+                p = (float(stats.ttest_ind(va, vb, equal_var=False).pvalue)
+                     if min(va.size, vb.size) > 1 else None)
+                row[key] = {'difference': float(va.mean() - vb.mean()), 'p': p}
+            row['better'] = (row['coverage_ratio']['difference'] > 0
+                             and row['redundancy']['difference'] < 0)
+            out.append(row)
+    return out
+
+
+def _fmt_interval(stat: dict) -> str:
+    if stat['ci_low'] is None:
+        return f'{stat["mean"]:.3f}'
+    return f'{stat["mean"]:.3f} [{stat["ci_low"]:.3f}, {stat["ci_high"]:.3f}]'
+
+
+def seeds_markdown(rows: list, comparisons: list) -> str:
+    """Markdown of :func:`seed_summary` and :func:`compare_groups`."""
+    agents = sorted({r['agents'] for r in rows})
+    by_key = {(r['group'], r['agents']): r for r in rows}
+    groups = list(dict.fromkeys(r['group'] for r in rows))
+    out = []
+    for key, title in (('coverage_ratio', 'coverage ratio'), ('redundancy', 'redundancy')):
+        out.append(f'**{title}, mean over training seeds [95 % t-interval] (seeds)**\n')
+        out.append('| method | ' + ' | '.join(f'{n} agents' for n in agents) + ' |')
+        out.append('|---|' + '---|' * len(agents))
+        for g in groups:
+            cells = [f'{_fmt_interval(by_key[(g, n)][key])} ({by_key[(g, n)]["n"]})'
+                     if (g, n) in by_key else 'n/a' for n in agents]
+            out.append(f'| {g} | ' + ' | '.join(cells) + ' |')
+        out.append('')
+    if comparisons:
+        out.append('| comparison | agents | Δ coverage ratio | Δ redundancy | better on both |')
+        out.append('|---|---|---|---|---|')
+        for c in comparisons:
+            cells = [f'{c[k]["difference"]:+.3f} ('
+                     + ('n/a' if c[k]['p'] is None else f'p {c[k]["p"]:.2f}') + ')'
+                     for k in SEED_METRICS]
+            out.append(f'| {c["compare"]} | {c["agents"]} | {cells[0]} | {cells[1]} | '
+                       f'{"yes" if c["better"] else "no"} |')
+        out.append('')
+    return '\n'.join(out)
+
+
 def plot_vs_agents(results: list, methods: list, grid: int, path: Path) -> Path:
     """Reward, coverage ratio and redundancy vs agent count (the paper's figures)."""
     import matplotlib
@@ -248,6 +366,14 @@ def build_parser() -> argparse.ArgumentParser:
     tab.add_argument('--methods', nargs='+', default=['dqn', 'hdqn', 'ppo', 'hppo'])
     tab.add_argument('--grid', type=int, default=64)
     tab.add_argument('--markdown', type=Path)
+    sd = sub.add_parser('seeds', help='mean over training seeds, H vs baseline')
+    sd.add_argument('--json', nargs='+', type=Path, required=True)
+    sd.add_argument('--group', action='append', required=True,
+                    help='LABEL=PATTERN[,PATTERN...] of method names (fnmatch)')
+    sd.add_argument('--compare', nargs='*', default=[], help='H:BASE pairs of group labels')
+    sd.add_argument('--grid', type=int, default=64)
+    sd.add_argument('--markdown', type=Path)
+    sd.add_argument('--out-json', type=Path)
     pl = sub.add_parser('plots', help='PNG figures')
     pl.add_argument('--json', nargs='+', type=Path, required=True)
     pl.add_argument('--methods', nargs='+', default=['dqn', 'hdqn', 'ppo', 'hppo'])
@@ -275,6 +401,17 @@ def main(argv: Optional[list] = None) -> int:
             text = paper_tables(load_results(args.json), args.methods, args.grid)
             if args.markdown:
                 args.markdown.write_text(text, encoding='utf-8')
+            print(text, end='')
+        elif args.command == 'seeds':
+            rows = seed_summary(load_results(args.json), parse_groups(args.group), args.grid)
+            comparisons = compare_groups(rows, args.compare)
+            text = seeds_markdown(rows, comparisons)
+            if args.markdown:
+                args.markdown.write_text(text, encoding='utf-8')
+            if args.out_json:
+                args.out_json.write_text(json.dumps(
+                    {'seeds': rows, 'comparisons': comparisons}, indent=2) + '\n',
+                    encoding='utf-8')
             print(text, end='')
         else:
             results = load_results(args.json)
