@@ -37,6 +37,7 @@ import math
 from pathlib import Path
 import sys
 from typing import Optional
+import warnings
 
 from hilbert_coverage_ros import metrics
 from hilbert_coverage_ros.cli import OneLineErrorParser
@@ -209,6 +210,15 @@ def seed_summary(results: list, groups: dict, grid: int = 64) -> list:
     return rows
 
 
+def _welch_p(a: np.ndarray, b: np.ndarray) -> Optional[float]:
+    """Two-sided Welch t-test p; None under two values a side or with no spread at all."""
+    if min(a.size, b.size) < 2 or (np.ptp(a) == 0.0 and np.ptp(b) == 0.0):
+        return None
+    with warnings.catch_warnings():  # one constant side: scipy warns, the test still holds
+        warnings.simplefilter('ignore', RuntimeWarning)
+        return float(stats.ttest_ind(a, b, equal_var=False).pvalue)
+
+
 def compare_groups(rows: list, pairs: list) -> list:
     """
     ``H:BASE`` pairs -> per team size: differences of the seed means and Welch's t-test p.
@@ -229,8 +239,7 @@ def compare_groups(rows: list, pairs: list) -> list:
             row = {'compare': pair, 'agents': agents}
             for key in SEED_METRICS:
                 va, vb = np.array(a[key]['values']), np.array(b[key]['values'])
-                p = (float(stats.ttest_ind(va, vb, equal_var=False).pvalue)
-                     if min(va.size, vb.size) > 1 else None)
+                p = _welch_p(va, vb)
                 row[key] = {'difference': float(va.mean() - vb.mean()), 'p': p}
             row['better'] = (row['coverage_ratio']['difference'] > 0
                              and row['redundancy']['difference'] < 0)
