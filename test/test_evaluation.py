@@ -78,6 +78,26 @@ def test_cli_writes_json_and_markdown(tmp_path, capsys):
     assert (tmp_path / 'r.md').read_text().startswith('| method |')
 
 
+def test_cli_adds_tconv_of_training_logs_and_plots(tmp_path, capsys):
+    for seed, rewards in ((1, [1.0] * 20), (2, list(range(20)))):
+        run = tmp_path / f'hppo_s{seed}'
+        run.mkdir()
+        lines = ['steps,reward,coverage_ratio,redundancy'] + [
+            f'{(k + 1) * 10_000},{r},0.5,2.0' for k, r in enumerate(rewards)]
+        (run / 'eval.csv').write_text('\n'.join(lines) + '\n')
+    out, img = tmp_path / 'r.json', tmp_path / 'img'
+    assert cli.main(['--baseline', 'random', '--agents', '2,3', '--grid', '8', '--episodes', '1',
+                     '--reward-zones', '1', '--runs', f'hppo={tmp_path}/hppo_s*', '--plots',
+                     str(img), '--json', str(out)]) == 0
+    (row,) = json.loads(out.read_text())['t_conv']
+    assert row['method'] == 'hppo' and row['n'] == 2 and row['t_conv_steps'][0] == 50_000
+    assert 'T_conv' in capsys.readouterr().out
+    written = sorted(p.name for p in img.iterdir())
+    assert written == ['learning_curves.png', 'methods_vs_agents_8.png']
+    assert cli.main(['--runs', f'x={tmp_path}/none*']) == 2
+    assert 'no eval.csv' in capsys.readouterr().err
+
+
 @pytest.mark.parametrize('argv', [
     ['--baseline', 'spiral'],
     ['--grid', '8'],

@@ -18,6 +18,9 @@ Evaluate shipped policies and baselines on held-out maps (DESIGN.md's ``rl.evalu
 Example: ``python -m hilbert_coverage_ros.rl.evaluate --baseline all --agents 4,8,12,16
 --grid 32,64 --episodes 5 --seed 0 --json out/baselines.json --markdown out/baselines.md``.
 Policies are loaded only when ``--policy`` is given, so baselines never import torch.
+``--runs hppo='runs/hppo_s*' ...`` adds the T_conv table of those training logs (mean over
+seeds, 95 % t-interval) to the JSON (``t_conv``) and the Markdown; ``--plots DIR`` writes the
+paper-style figures of the results (and learning curves of ``--runs``).
 """
 
 import argparse
@@ -66,6 +69,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--policy-epsilon', type=float, default=0.0,
                         help='policies act eps-greedily with this eps (seeded by --seed; '
                              'method reported as NAME@eps<E>); 0 = greedy')
+    parser.add_argument('--runs', action='append', default=[], metavar='LABEL=GLOB',
+                        help='training log dirs (eval.csv) for the T_conv table, e.g. '
+                             "hppo='runs/hppo_s*'; repeatable")
+    parser.add_argument('--plots', type=Path, metavar='DIR',
+                        help='write PNG figures here: reward, coverage ratio and redundancy vs '
+                             'agents per grid; learning curves of --runs')
     parser.add_argument('--json', type=Path, help='write {"results": [...]} here')
     parser.add_argument('--markdown', type=Path, help='write a Markdown table here')
     return parser
@@ -107,8 +116,8 @@ def run(args: argparse.Namespace) -> dict:
     """Evaluate everything the arguments ask for; return the JSON document."""
     if args.episodes < 1:
         raise ValueError(f'--episodes must be >= 1, got {args.episodes}')
-    if not args.policy and not args.baseline:
-        raise ValueError('give --policy and/or --baseline')
+    if not args.policy and not args.baseline and not args.runs:
+        raise ValueError('give --policy, --baseline and/or --runs')
     base = EnvConfig(obstacle_density=args.obstacle_density, reward_zones=args.reward_zones)
     methods = []
     for name in _baseline_names(args.baseline):
@@ -139,6 +148,26 @@ def run(args: argparse.Namespace) -> dict:
     return {'results': results}
 
 
+def add_reports(document: dict, args: argparse.Namespace) -> str:
+    """Add T_conv of ``--runs`` to the document, write ``--plots``; return the Markdown."""
+    from hilbert_coverage_ros.rl import report
+    results = document['results']
+    text = markdown_table(results) if results else ''
+    runs = report.parse_runs(args.runs) if args.runs else {}
+    if runs:
+        document['t_conv'] = report.tconv_table(runs)
+        text += '\nT_conv (evaluation reward, DESIGN.md):\n\n' + report.tconv_markdown(
+            document['t_conv'])
+    if args.plots:
+        methods = list(dict.fromkeys(r['method'] for r in results))
+        for grid in sorted({r['grid'] for r in results}):
+            report.plot_vs_agents(results, methods, grid,
+                                  args.plots / f'methods_vs_agents_{grid}.png')
+        if runs:
+            report.plot_learning_curves(runs, args.plots / 'learning_curves.png')
+    return text
+
+
 def main(argv: Optional[list] = None) -> int:
     """Run the CLI; errors print one line on stderr and exit 2."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -146,16 +175,17 @@ def main(argv: Optional[list] = None) -> int:
     try:
         document = run(args)
         document['command'] = ' '.join(['python -m hilbert_coverage_ros.rl.evaluate'] + argv)
+        text = add_reports(document, args)
         if args.json:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(document, indent=2) + '\n', encoding='utf-8')
         if args.markdown:
             args.markdown.parent.mkdir(parents=True, exist_ok=True)
-            args.markdown.write_text(markdown_table(document['results']), encoding='utf-8')
+            args.markdown.write_text(text, encoding='utf-8')
     except (ValueError, OSError) as exc:
         print(f'rl.evaluate: error: {exc}', file=sys.stderr)
         return 2
-    print(markdown_table(document['results']), end='')
+    print(text, end='')
     return 0
 
 
