@@ -18,8 +18,7 @@ import csv
 import json
 
 from hilbert_coverage_ros.policy import load_policy
-from hilbert_coverage_ros.rl.ppo import PPOConfig
-from hilbert_coverage_ros.rl.train import DQN_GAMMA, main
+from hilbert_coverage_ros.rl.train import GAMMA, main
 import numpy as np
 import pytest
 
@@ -73,10 +72,11 @@ def test_ablation_flags_change_the_variant(tmp_path):
     assert meta['observation']['features'] == []
 
 
-@pytest.mark.parametrize('algo, gamma', [('hdqn', DQN_GAMMA), ('hppo', PPOConfig.gamma)])
-def test_shaping_discounts_with_the_learners_gamma(tmp_path, algo, gamma):
+@pytest.mark.parametrize('algo, extra, gamma', [
+    ('hdqn', [], GAMMA), ('hppo', [], GAMMA), ('hppo', ['--gamma', '0.95'], 0.95)])
+def test_shaping_discounts_with_the_learners_gamma(tmp_path, algo, extra, gamma):
     steps = '300' if algo == 'hdqn' else '256'
-    assert run(tmp_path, '--algo', algo, '--steps', steps, '--name', 'g') == 0
+    assert run(tmp_path, '--algo', algo, '--steps', steps, '--name', 'g', *extra) == 0
     training = load_policy(tmp_path / 'pol' / 'g').metadata['training']
     assert training['algorithm_config']['gamma'] == gamma
     assert training['env_config']['shaping_gamma'] == gamma

@@ -55,8 +55,9 @@ EVAL_SEED = 100  # evaluation.evaluate seed during training: maps 1100 + k (held
 SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
 # Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
 # The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
-# return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins (docs/results.md).
-DQN_GAMMA = 0.9
+# return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
+# 0.12-0.24 more at 0.9 too (docs/results.md). One discount for every learner on this task.
+GAMMA = 0.9
 GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
 
 PAPER_DEVIATIONS = (
@@ -73,8 +74,8 @@ PAPER_DEVIATIONS = (
     'behaviour mixture probability',
     'DQN: replay 100,000, learning starts at 5,000, one TD step per 8 samples, MSE loss, '
     'grad-norm clip 10, target copy every 1,000 samples, eps 0.3 -> 0.05 over half the steps',
-    'discount (the paper gives none): gamma 0.99 for PPO, 0.9 for DQN (at 0.99 its Q-values '
-    'overestimate and the greedy policy stays put)',
+    'discount (the paper gives none): gamma 0.9 for every learner (at 0.99 DQN overestimates '
+    'and its greedy policy stays put; PPO covers less)',
     'shaping: Phi(h) = alpha * h with alpha 1 on the normalised obstacle-aware Hilbert index, '
     "with the learner's gamma",
     'evaluation summaries are greedy (argmax) policies',
@@ -109,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--final-eval-episodes', type=int, default=5)
     p.add_argument('--shaping-alpha', type=float, default=1.0)
     p.add_argument('--gamma', type=float, default=None,
-                   help=f'discount; default {PPOConfig.gamma} for PPO, {DQN_GAMMA} for DQN')
+                   help=f'discount (default {GAMMA})')
     p.add_argument('--guided-eps', type=float, default=GUIDED_EPS,
                    help="H-PPO's initial curve-guided action probability (H-DQN's is its "
                    'eps-greedy schedule)')
@@ -160,11 +161,11 @@ def algorithm_config(args, v: dict):
     guided_eps = args.guided_eps if v['guided_exploration'] else 0.0
     if v['family'] == 'ppo':
         return PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                         gamma=args.gamma or PPOConfig.gamma, guided_eps=guided_eps,
+                         gamma=args.gamma or GAMMA, guided_eps=guided_eps,
                          guided_eps_min=min(PPOConfig.guided_eps_min, guided_eps),
                          guided_log_prob=args.guided_log_prob)
     return DQNConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                     gamma=args.gamma or DQN_GAMMA, guided=v['guided_exploration'])
+                     gamma=args.gamma or GAMMA, guided=v['guided_exploration'])
 
 
 def make_agent(algo_cfg, env, spec: NetworkSpec):
