@@ -46,6 +46,7 @@ METHODS = {
     'PPO': 'ppo',
     'H-DQN': 'hdqn',
     'H-PPO': 'hppo',
+    'H-DQN + direction': 'hdqn_dir',
     'H-PPO + direction': 'hppo_dir',
     'Hilbert sweep': 'baseline:hilbert_sweep',
 }
