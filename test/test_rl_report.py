@@ -77,7 +77,9 @@ def test_seeds_summary_and_comparison(tmp_path, capsys):
     path.write_text(json.dumps({'results': results}))
     out = tmp_path / 'seeds.json'
     assert main(['seeds', '--json', str(path), '--group', 'ppo=ppo,ppo_s*', '--group',
-                 'hppo=hppo*', '--compare', 'hppo:ppo', '--out-json', str(out)]) == 0
+                 'hppo=hppo*', '--compare', 'hppo:ppo', '--out-json', str(out), '--plot',
+                 str(tmp_path / 'seeds.png')]) == 0
+    assert (tmp_path / 'seeds.png').stat().st_size > 0
     text = capsys.readouterr().out
     document = json.loads(out.read_text())
     four = {r['group']: r for r in document['seeds'] if r['agents'] == 4}

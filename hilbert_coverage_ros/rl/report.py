@@ -22,7 +22,8 @@ Reports from training logs and ``rl.evaluate`` JSON: T_conv over seeds, paper ta
   (redundancy) for the given methods next to the paper's numbers.
 * ``... seeds --json EVAL.json [...] --group ppo='ppo,ppo_s*' --group ... [--compare hppo:ppo]``:
   one number per training seed (its mean over episodes), then per team size the mean over seeds
-  with a 95 % t-interval, and for each ``H:BASE`` pair the differences with Welch's t-test.
+  with a 95 % t-interval, and for each ``H:BASE`` pair the differences with Welch's t-test
+  (``--plot F``: the same as a figure).
 * ``... plots --json EVAL.json [...] --out-dir docs/img [--run label=GLOB ...]
   [--ablation METHOD ...]``: reward / coverage / redundancy vs agent count, the 8-agent ablation
   bars, and learning curves (evaluation coverage vs steps, mean over seeds).
@@ -281,6 +282,35 @@ def seeds_markdown(rows: list, comparisons: list) -> str:
     return '\n'.join(out)
 
 
+def plot_seed_summary(rows: list, path: Path, title: str) -> Path:
+    """Coverage ratio and redundancy vs agents per group: seed means with 95 % t-intervals."""
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(11, 4), dpi=100)
+    axes = fig.subplots(1, 2)
+    groups = list(dict.fromkeys(r['group'] for r in rows))
+    for ax, key in zip(axes, SEED_METRICS, strict=True):
+        for k, g in enumerate(groups):
+            mine = sorted((r for r in rows if r['group'] == g), key=lambda r: r['agents'])
+            x = np.array([r['agents'] for r in mine], dtype=float) + 0.15 * (k - len(groups) / 2)
+            y = np.array([r[key]['mean'] for r in mine])
+            half = np.array([0.0 if r[key]['ci_low'] is None else r[key]['mean']
+                             - r[key]['ci_low'] for r in mine])
+            n = max(r['n'] for r in mine)
+            seeds = f'{n} seed' + ('s' if n > 1 else '')
+            ax.errorbar(x, y, yerr=half, marker='o', capsize=3, label=f'{g} ({seeds})')
+        ax.set_xlabel('agents')
+        ax.set_ylabel(key.replace('_', ' '))
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title + ' (mean over training seeds, 95 % t-interval)')
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
 def plot_vs_agents(results: list, methods: list, grid: int, path: Path) -> Path:
     """Reward, coverage ratio and redundancy vs agent count (the paper's figures)."""
     import matplotlib
@@ -383,6 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument('--grid', type=int, default=64)
     sd.add_argument('--markdown', type=Path)
     sd.add_argument('--out-json', type=Path)
+    sd.add_argument('--plot', type=Path, help='PNG: both metrics vs agents per group')
+    sd.add_argument('--title', default='64x64, greedy policies, held-out maps')
     pl = sub.add_parser('plots', help='PNG figures')
     pl.add_argument('--json', nargs='+', type=Path, required=True)
     pl.add_argument('--methods', nargs='+', default=['dqn', 'hdqn', 'ppo', 'hppo'])
@@ -415,6 +447,8 @@ def main(argv: Optional[list] = None) -> int:
             rows = seed_summary(load_results(args.json), parse_groups(args.group), args.grid)
             comparisons = compare_groups(rows, args.compare)
             text = seeds_markdown(rows, comparisons)
+            if args.plot:
+                plot_seed_summary(rows, args.plot, args.title)
             if args.markdown:
                 args.markdown.write_text(text, encoding='utf-8')
             if args.out_json:
