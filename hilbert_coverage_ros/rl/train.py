@@ -56,7 +56,7 @@ SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
 # Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
 # The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
 # return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
-# 0.12-0.24 more at 0.9 too (docs/results.md). One discount for every learner on this task.
+# 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
 GAMMA = 0.9
 GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
 
@@ -74,8 +74,8 @@ PAPER_DEVIATIONS = (
     'behaviour mixture probability',
     'DQN: replay 100,000, learning starts at 5,000, one TD step per 8 samples, MSE loss, '
     'grad-norm clip 10, target copy every 1,000 samples, eps 0.3 -> 0.05 over half the steps',
-    'discount (the paper gives none): gamma 0.9 for every learner (at 0.99 DQN overestimates '
-    'and its greedy policy stays put; PPO covers less)',
+    f'discount (the paper gives none): gamma {GAMMA} unless --gamma says otherwise (at 0.99 DQN '
+    'overestimates and its greedy policy stays put; PPO covers less)',
     'shaping: Phi(h) = alpha * h with alpha 1 on the normalised obstacle-aware Hilbert index, '
     "with the learner's gamma",
     'evaluation summaries are greedy (argmax) policies',
