@@ -53,13 +53,13 @@ import torch
 ALGOS = ('dqn', 'ppo', 'hdqn', 'hppo')
 EVAL_SEED = 100  # evaluation.evaluate seed during training: maps 1100 + k (held out)
 SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
-# Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
 # The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
 # return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
 # 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
 GAMMA = 0.9
 GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
 
+# Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
 PAPER_DEVIATIONS = (
     'one shared policy is trained per run with --agents robots on --grid maps (plus '
     '--small-envs one-robot 5x5 maps) and evaluated at every team size; the paper trains per '
@@ -109,8 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--eval-episodes', type=int, default=2)
     p.add_argument('--final-eval-episodes', type=int, default=5)
     p.add_argument('--shaping-alpha', type=float, default=1.0)
-    p.add_argument('--gamma', type=float, default=None,
-                   help=f'discount (default {GAMMA})')
+    p.add_argument('--gamma', type=float, default=GAMMA, help='discount (default %(default)s)')
     p.add_argument('--guided-eps', type=float, default=GUIDED_EPS,
                    help="H-PPO's initial curve-guided action probability (H-DQN's is its "
                    'eps-greedy schedule)')
@@ -154,18 +153,18 @@ def small_config(cfg: EnvConfig, seed: int) -> EnvConfig:
 
 def algorithm_config(args, v: dict):
     """Return the learner's settings: the paper's where it gives them (see PAPER_DEVIATIONS)."""
-    if args.gamma is not None and not 0.0 < args.gamma < 1.0:
+    if not 0.0 < args.gamma < 1.0:
         raise ValueError(f'--gamma must lie in (0, 1), got {args.gamma}')
     if not 0.0 <= args.guided_eps <= 1.0:
         raise ValueError(f'--guided-eps must lie in [0, 1], got {args.guided_eps}')
     guided_eps = args.guided_eps if v['guided_exploration'] else 0.0
     if v['family'] == 'ppo':
         return PPOConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                         gamma=args.gamma or GAMMA, guided_eps=guided_eps,
+                         gamma=args.gamma, guided_eps=guided_eps,
                          guided_eps_min=min(PPOConfig.guided_eps_min, guided_eps),
                          guided_log_prob=args.guided_log_prob)
     return DQNConfig(total_steps=args.steps, seed=args.seed, threads=args.threads,
-                     gamma=args.gamma or GAMMA, guided=v['guided_exploration'])
+                     gamma=args.gamma, guided=v['guided_exploration'])
 
 
 def make_agent(algo_cfg, env, spec: NetworkSpec):
