@@ -120,6 +120,15 @@ def t_conv(rewards, steps: Optional[np.ndarray] = None, window: int = 5,
     return float(steps[hits[0] + window - 1])
 
 
+def t_half_width(values, confidence: float = 0.95) -> float:
+    """Half-width of the `confidence` t-interval of the mean of `values`; nan under 2 values."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size < 2:
+        return math.nan
+    return float(stats.t.ppf(0.5 + confidence / 2.0, values.size - 1)
+                 * values.std(ddof=1) / math.sqrt(values.size))
+
+
 def t_conv_summary(values, confidence: float = 0.95) -> dict:
     """
     Summarise T_conv over seeds: mean and a `confidence` t-interval (scipy.stats.t).
@@ -137,11 +146,7 @@ def t_conv_summary(values, confidence: float = 0.95) -> dict:
         mean, low, high = math.inf, math.inf, math.inf
     else:
         mean = float(values.mean())
-        if n > 1:
-            half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)
-                         * values.std(ddof=1) / math.sqrt(n))
-        else:
-            half = math.nan
+        half = t_half_width(values, confidence)
         low, high = mean - half, mean + half
     return {'mean': mean, 'ci_low': low, 'ci_high': high, 'confidence': confidence,
             'n': n, 'never': never,

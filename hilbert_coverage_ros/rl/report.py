@@ -175,12 +175,11 @@ def parse_groups(specs: list) -> dict:
     return groups
 
 
-def _interval(values: np.ndarray, confidence: float = 0.95) -> tuple:
+def _interval(values: np.ndarray) -> tuple:
     mean = float(values.mean())
     if values.size < 2:
         return mean, None, None
-    half = float(stats.t.ppf(0.5 + confidence / 2.0, values.size - 1)
-                 * values.std(ddof=1) / math.sqrt(values.size))
+    half = metrics.t_half_width(values)
     return mean, mean - half, mean + half
 
 
