@@ -29,6 +29,7 @@ CONSOLE_SCRIPTS = [
     'spot_bridge = hilbert_coverage_ros.nodes.spot_bridge:main',
     'kinematic_sim = hilbert_coverage_ros.nodes.kinematic_sim:main',
     'coverage_monitor = hilbert_coverage_ros.nodes.coverage_monitor:main',
+    'bag_recorder = hilbert_coverage_ros.nodes.bag_recorder:main',
     'swarm = hilbert_coverage_ros.orchestrator:main',
     'fidelity = hilbert_coverage_ros.fidelity:main',
     'spot_experiment = hilbert_coverage_ros.spot_experiment:main',

@@ -26,7 +26,9 @@ the bag. Robots are the namespaces with an ``odom`` topic. Definitions (DESIGN.m
   positions are read in the plan's frame (``odom`` coincides with ``map`` in the simulation);
 - visit: an entry into a free cell of the map (``/coverage/map`` in the bag or ``--map``), the
   start cell counting once; coverage time runs from a robot's (the swarm's) first odometry sample
-  to its last first entry of a cell. Times are bag receive times.
+  to its last first entry of a cell. A sample's time is its header stamp (when it was measured,
+  as the coverage monitor counts it; on the embedded runtime it equals the bag's receive time,
+  over DDS receive times lag it); messages are taken in receive order.
 """
 
 import argparse
@@ -118,6 +120,17 @@ def _odometry_layout(raw: bytes) -> tuple:
     if position_at + 16 > len(raw):
         raise ValueError(f'odometry: truncated message ({len(raw)} bytes)')
     return little, child_at, position_at
+
+
+_STAMP = {True: struct.Struct('<iI').unpack_from, False: struct.Struct('>iI').unpack_from}
+
+
+def header_stamp_ns(raw: bytes, default: int) -> int:
+    """Return the header stamp (ns) of a CDR message that starts with a std_msgs/Header."""
+    if len(raw) < 12 or raw[0] != 0 or raw[1] > 1:
+        return default
+    sec, nanosec = _STAMP[raw[1] == 1](raw, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def odometry_xy(raw: bytes) -> tuple:
@@ -715,7 +728,7 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
             continue
         track = state.odom if role == 'odom' else state.truth
         track.raws.append(raw)
-        track.stamps.append(stamp)
+        track.stamps.append(header_stamp_ns(raw, stamp))
         if len(track.stamps) >= flush_at:
             state.flush()
 

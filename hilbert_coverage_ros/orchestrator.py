@@ -16,8 +16,10 @@
 Start a simulated Spot swarm: every node of DESIGN.md's graph per robot, plus the monitor.
 
 `--runtime sim` runs them all on SimNodes in one process on a simulated clock (faster than real
-time) and records every topic to an MCAP bag; `--runtime ros` starts `ros2 run` processes and
-`ros2 bag record`, watches /coverage/stats and stops every child cleanly.
+time) and records every topic to an MCAP bag; `--runtime ros` runs every node as its own rclpy
+process over DDS on a sim clock that this process publishes, records the bag with a recorder node
+(or `ros2 bag record`), watches the swarm and stops every child cleanly. Both give the same
+summary, JSON and plot.
 """
 
 import argparse
@@ -32,8 +34,6 @@ import logging
 import math
 import os
 from pathlib import Path
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -42,8 +42,9 @@ from typing import Any, Optional
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.grid import cell_to_point
 from hilbert_coverage_ros.hilbert import HilbertIndexer
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, node_matches
+from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
 import numpy as np
 import yaml
@@ -231,12 +232,14 @@ class RobotTrack:
     xy: list = field(default_factory=list)  # m, (x, y) samples at least PLOT_STEP_M apart
     length_m: float = 0.0
     last_motion_s: float = 0.0
+    last_t: float = 0.0  # s, stamp of the latest sample (sim time starts at 0)
     _last: Optional[tuple] = None
 
     PLOT_STEP_M = 0.05
 
     def add(self, t: float, x: float, y: float) -> None:
-        """Add a ground-truth sample."""
+        """Add a sample stamped t seconds at (x, y) m."""
+        self.last_t = t
         if self._last is not None:
             step = math.hypot(x - self._last[0], y - self._last[1])
             if step > 1e-6:
@@ -263,13 +266,13 @@ class SwarmObserver:
         self.coverage_map: Any = None
         self.tracks = [RobotTrack() for _ in range(robots)]  # ground truth
         self.odom_tracks = [RobotTrack() for _ in range(robots)]  # what the robot believes
-        node.create_subscription(msgs.DiagnosticArray, STATS_TOPIC, self.on_stats, 10)
-        node.create_subscription(msgs.OccupancyGrid, MAP_TOPIC, self.on_map, 1)
+        node.create_subscription(msgs.DiagnosticArray, STATS_TOPIC, self.on_stats, qos.STREAM)
+        node.create_subscription(msgs.OccupancyGrid, MAP_TOPIC, self.on_map, qos.LATCHED)
         for i in range(robots):
             node.create_subscription(msgs.Odometry, f'{robot_namespace(i)}/ground_truth',
-                                     self._track(self.tracks[i]), 10)
+                                     self._track(self.tracks[i]), qos.SENSOR)
             node.create_subscription(msgs.Odometry, f'{robot_namespace(i)}/odom',
-                                     self._track(self.odom_tracks[i]), 10)
+                                     self._track(self.odom_tracks[i]), qos.SENSOR)
 
     @staticmethod
     def _track(track: RobotTrack) -> Callable[[Any], None]:
@@ -291,6 +294,13 @@ class SwarmObserver:
         """Keep the latest coverage map."""
         self.coverage_map = msg
 
+    def lagging_robot(self, t_ns: int) -> Optional[str]:
+        """Return the first robot whose latest odometry is stamped before t_ns, or None."""
+        for i, track in enumerate(self.odom_tracks):
+            if track.last_t * 1e9 < t_ns - 0.5:
+                return robot_namespace(i)[1:]
+        return None
+
 
 @dataclass
 class SwarmResult:
@@ -307,10 +317,33 @@ class SwarmResult:
     bag: Optional[str]
     rows: list  # per robot: {robot, cells_first_visited, path_length_m, time_s}
     callback_errors: int = 0
+    extra: dict = field(default_factory=dict)  # runtime-specific keys added to the JSON
 
     def summary(self) -> dict:
-        """Return the JSON summary with exactly DESIGN.md's keys."""
-        return {key: getattr(self, key) for key in JSON_KEYS}
+        """Return the JSON summary: DESIGN.md's keys, then the runtime's own."""
+        return {**{key: getattr(self, key) for key in JSON_KEYS}, **self.extra}
+
+
+def swarm_result(config: SwarmConfig, observer: SwarmObserver, sim_time_s: float,
+                 wall_s: float, **fields: Any) -> SwarmResult:
+    """Return the result of a run from what its observer saw (either runtime)."""
+    rows = []
+    for i, track in enumerate(observer.tracks):
+        name = robot_namespace(i)[1:]
+        stats = observer.per_robot.get(name, {})
+        rows.append({'robot': name,
+                     'cells_first_visited': int(stats.get('cells_first_visited', 0)),
+                     'path_length_m': round(track.path_length_m(), 3),
+                     'time_s': round(track.last_motion_s, 3)})
+    swarm = observer.swarm
+    return SwarmResult(
+        robots=config.robots, covered=observer.covered,
+        coverage_ratio=float(swarm.get('coverage_ratio', 0.0)),
+        redundancy=float(swarm.get('redundancy', 0.0)),
+        coverage_time_s=float(swarm.get('coverage_time_s', 0.0)),
+        sim_time_s=round(sim_time_s, 3), wall_time_s=round(wall_s, 3),
+        real_time_factor=round(sim_time_s / wall_s, 2) if wall_s > 0 else 0.0,
+        bag=str(config.bag) if config.bag is not None else None, rows=rows, **fields)
 
 
 def build_sim_swarm(config: SwarmConfig, executor: SimExecutor,
@@ -359,25 +392,8 @@ def run_sim(config: SwarmConfig,
         if recorder is not None:
             recorder.close()
     wall = time.perf_counter() - wall_start
-    sim_time = executor.now_s
-    rows = []
-    for i, track in enumerate(observer.tracks):
-        name = robot_namespace(i)[1:]
-        stats = observer.per_robot.get(name, {})
-        rows.append({'robot': name,
-                     'cells_first_visited': int(stats.get('cells_first_visited', 0)),
-                     'path_length_m': round(track.path_length_m(), 3),
-                     'time_s': round(track.last_motion_s, 3)})
-    swarm = observer.swarm
-    result = SwarmResult(
-        robots=config.robots, covered=observer.covered,
-        coverage_ratio=float(swarm.get('coverage_ratio', 0.0)),
-        redundancy=float(swarm.get('redundancy', 0.0)),
-        coverage_time_s=float(swarm.get('coverage_time_s', 0.0)),
-        sim_time_s=round(sim_time, 3), wall_time_s=round(wall, 3),
-        real_time_factor=round(sim_time / wall, 2) if wall > 0 else 0.0,
-        bag=str(config.bag) if config.bag is not None else None, rows=rows,
-        callback_errors=len(executor.callback_errors))
+    result = swarm_result(config, observer, executor.now_s, wall,
+                          callback_errors=len(executor.callback_errors))
     return result, observer
 
 
@@ -435,146 +451,143 @@ def write_plot(observer: SwarmObserver, path: Path) -> None:
 # --------------------------------------------------------------------------- ros runtime
 
 
-@dataclass(frozen=True)
-class ProcessSpec:
-    """One child process of the ros runtime: a name for messages and its command line."""
+RECORDER = 'bag_recorder'
+ROSBAG2_RECORDER = 'rosbag2_recorder'  # `ros2 bag record`'s node name
+# Stop order: the commanding nodes first (a bridge's last stop reaches its simulator), then
+# the simulators and the monitor, the recorder last (it records everyone's final messages).
+STOP_WAVES = (('planner', 'trajectory', 'spot_bridge'), ('kinematic_sim', MONITOR))
+ROBOT_TOPICS = ('odom', 'ground_truth', 'waypoints', 'trajectory', 'trajectory_path',
+                'sdk/se2_trajectory', 'status')
 
-    name: str
-    argv: tuple
+
+def graph_topics(robots: int) -> list:
+    """Return every topic of the graph (DESIGN.md, 'The graph') and /clock."""
+    from hilbert_coverage_ros.runtime.ros_swarm import CLOCK_TOPIC
+
+    topics = [MAP_TOPIC, STATS_TOPIC, CLOCK_TOPIC]
+    for i in range(robots):
+        topics += [f'{robot_namespace(i)}/{name}' for name in ROBOT_TOPICS]
+    return topics
 
 
-def process_plan(config: SwarmConfig, overlay_file: Path) -> list:
+def graph_nodes(robots: int) -> list:
+    """Return the fully qualified names of every node of the graph."""
+    return ['/' + MONITOR] + [f'{robot_namespace(i)}/{exe}' for i in range(robots)
+                              for exe in ROBOT_EXECUTABLES]
+
+
+def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False) -> list:
     """
     Return the child processes of the ros runtime, in start order.
 
-    The bag recorder first, then the monitor, then per robot the simulator, bridge, trajectory
-    and planner, each `ros2 run` in its namespace with the params file and the overlay.
+    The bag recorder first (ours, or `ros2 bag record` where rosbag2 is installed), then the
+    monitor, then per robot the simulator, bridge, trajectory and planner, each its installed
+    executable (launch.node_command) in its namespace with the params file and the overlay.
     """
-    params = ['--params-file', str(Path(config.params_file).resolve()),
-              '--params-file', str(Path(overlay_file).resolve())]
+    from hilbert_coverage_ros.runtime.launch import node_command, ProcessSpec, rosbag2_available
+
+    ros_args = ['--ros-args', '--params-file', str(Path(config.params_file).resolve()),
+                '--params-file', str(Path(overlay_file).resolve())]
+    if not verbose:
+        ros_args += ['--log-level', 'WARN']
     plan = []
     if config.bag is not None:
-        plan.append(ProcessSpec('bag', ('ros2', 'bag', 'record', '-s', 'mcap', '-a', '-o',
-                                        str(config.bag))))
-    plan.append(ProcessSpec(MONITOR, ('ros2', 'run', PACKAGE, MONITOR, '--ros-args', *params)))
+        bag = str(Path(config.bag).resolve())
+        if rosbag2_available():
+            argv = ['ros2', 'bag', 'record', '-s', 'mcap', '-a', '--use-sim-time', '-o', bag]
+        else:
+            argv = node_command(RECORDER) + ros_args + ['-p', f'output:={bag}']
+        plan.append(ProcessSpec('bag', tuple(argv)))
+    plan.append(ProcessSpec(MONITOR, tuple(node_command(MONITOR) + ros_args)))
     for i in range(config.robots):
         ns = robot_namespace(i)
         for executable in ROBOT_EXECUTABLES:
-            plan.append(ProcessSpec(f'{ns[1:]}/{executable}',
-                                    ('ros2', 'run', PACKAGE, executable, '--ros-args',
-                                     '-r', f'__ns:={ns}', *params)))
+            plan.append(ProcessSpec(f'{ns[1:]}/{executable}', tuple(
+                node_command(executable) + ros_args[:1] + ['-r', f'__ns:={ns}'] + ros_args[1:])))
     return plan
 
 
-@dataclass
-class Child:
-    """A started child process and how it ended."""
-
-    spec: ProcessSpec
-    process: subprocess.Popen
-    stopped_with: str = ''  # the last signal the supervisor sent ('' if none)
-
-
-def start_children(plan: Sequence[ProcessSpec]) -> list:
-    """Start every child in its own process group (signals reach `ros2 run`'s node too)."""
-    children = []
-    try:
-        for spec in plan:
-            children.append(Child(spec, subprocess.Popen(list(spec.argv),
-                                                         start_new_session=True)))
-    except OSError:
-        stop_children(children)
-        raise
-    return children
-
-
-def _signal_group(child: Child, sig: int) -> None:
-    try:
-        os.killpg(child.process.pid, sig)
-    except ProcessLookupError:
-        return
-    child.stopped_with = signal.Signals(sig).name
-
-
-def _wait_all(children: Sequence[Child], timeout_s: float) -> list:
-    deadline = time.monotonic() + timeout_s
-    alive = [c for c in children if c.process.poll() is None]
-    while alive and time.monotonic() < deadline:
-        time.sleep(0.02)
-        alive = [c for c in alive if c.process.poll() is None]
-    return alive
-
-
-def stop_children(children: Sequence[Child], sigint_timeout_s: float = 10.0,
-                  sigterm_timeout_s: float = 5.0, sigkill_timeout_s: float = 5.0) -> None:
-    """Stop children: SIGINT, then SIGTERM to those still running, then SIGKILL."""
-    alive = [c for c in children if c.process.poll() is None]
-    for sig, timeout in ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
-                         (signal.SIGKILL, sigkill_timeout_s)):
-        if not alive:
-            return
-        for child in alive:
-            _signal_group(child, sig)
-        alive = _wait_all(alive, timeout)
-
-
-def supervise(children: Sequence[Child], covered: Callable[[], bool], max_wall_time_s: float,
-              poll_s: float = 0.2, **stop_timeouts: float) -> tuple:
+def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str]) -> Any:
     """
-    Watch children until covered, a child's exit, the time limit or Ctrl-C; stop them all.
+    Return a function naming the first node or subscription not yet discovered (None: ready).
 
-    The bag recorder is stopped last so that it records the others' final messages.
-    Returns (exit code, message): 0 covered, 1 time limit, 3 a child died, 130 Ctrl-C.
+    Ready: every node of the graph is discovered and subscribed to /clock, and the recorder
+    (if any) to every topic of the graph.
     """
-    deadline = time.monotonic() + max_wall_time_s
-    code, message = 1, f'not covered within {max_wall_time_s:.0f} s'
-    try:
-        while time.monotonic() < deadline:
-            dead = [c for c in children if c.process.poll() is not None]
-            if dead:
-                first = dead[0]
-                code = 3
-                message = f'{first.spec.name} exited with code {first.process.returncode}'
-                break
-            if covered():
-                code, message = 0, 'covered'
-                break
-            time.sleep(poll_s)
-    except KeyboardInterrupt:
-        code, message = 130, 'interrupted'
-    finally:
-        nodes = [c for c in children if c.spec.name != 'bag']
-        stop_children(nodes, **stop_timeouts)
-        stop_children([c for c in children if c.spec.name == 'bag'], **stop_timeouts)
-    return code, message
+    from hilbert_coverage_ros.runtime.ros_swarm import CLOCK_TOPIC
+
+    nodes = graph_nodes(config.robots)
+    topics = graph_topics(config.robots)
+
+    def missing() -> Optional[str]:
+        found = session.node_names()
+        absent = [n for n in nodes + ([recorder] if recorder else []) if n not in found]
+        if absent:
+            more = f' and {len(absent) - 1} more' if len(absent) > 1 else ''
+            return f'node {absent[0]}{more}'
+        clock_subscribers = session.subscriber_nodes(CLOCK_TOPIC)
+        for node in nodes:
+            if node not in clock_subscribers:
+                return f'{node} on {CLOCK_TOPIC}'
+        if recorder:
+            for topic in topics:
+                if recorder not in session.subscriber_nodes(topic):
+                    return f'{recorder} on {topic}'
+        return None
+    return missing
 
 
-def run_ros(config: SwarmConfig) -> int:
-    """Run the swarm as ros2 processes; return the exit code (as supervise)."""
-    from hilbert_coverage_ros.runtime.ros import TopicWatcher
+def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
+    """
+    Run the swarm as one rclpy process per node over DDS on a sim clock; return as run_sim.
 
-    with tempfile.TemporaryDirectory(prefix='swarm_') as tmp:
-        overlay = write_overlay(run_sections(config), Path(tmp) / 'overlay.yaml')
-        plan = process_plan(config, overlay)
-        watcher = TopicWatcher(msgs.DiagnosticArray, STATS_TOPIC, node_name='swarm_orchestrator')
+    Returns (SwarmResult, SwarmObserver, RunOutcome). The JSON gains `runtime`, `exit_code`,
+    `outcome`, `startup_s`, `clock_rate` and `processes` ({name: {pid, exit, cpu_s}}).
+    """
+    from hilbert_coverage_ros.runtime import launch
+    from hilbert_coverage_ros.runtime.ros import RosSession, StopRequest
+    from hilbert_coverage_ros.runtime.ros_swarm import (
+        drive_clock, SimClockPublisher, wait_for_graph)
 
-        def covered() -> bool:
-            watcher.spin_once(0.1)
-            if watcher.latest is None:
-                return False
-            return any(s['name'] == 'coverage' and s['values'].get('covered') == 'true'
-                       for s in msgs.statuses_from_diagnostic_array(watcher.latest))
-
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    sections = run_sections(config)
+    sections.setdefault('/**', {})['use_sim_time'] = True
+    if config.bag is not None:
+        config.bag.parent.mkdir(parents=True, exist_ok=True)
+    recorder = None
+    with tempfile.TemporaryDirectory(prefix='swarm_') as tmp, StopRequest() as stop:
+        plan = process_plan(config, write_overlay(sections, Path(tmp) / 'overlay.yaml'), verbose)
+        if config.bag is not None:
+            recorder = '/' + (ROSBAG2_RECORDER if plan[0].argv[0] == 'ros2' else RECORDER)
+        session = RosSession('swarm_orchestrator')
+        children: list = []
         try:
-            children = start_children(plan)
-            code, message = supervise(children, covered, config.max_sim_time_s)
+            observer = SwarmObserver(session.node, config.robots)
+            clock = SimClockPublisher(session.node, settings.step_s)
+            started = time.monotonic()
+            children = launch.start_children(plan, env=launch.child_environment())
+            outcome = wait_for_graph(session, children,
+                                     missing_from_graph(session, config, recorder), settings,
+                                     stop)
+            startup = time.monotonic() - started
+            if outcome is None:
+                clocked = time.monotonic()
+                outcome = drive_clock(session, children, clock, observer.lagging_robot,
+                                      lambda: observer.covered, config.max_sim_time_s,
+                                      settings, stop)
+                outcome.wall_s = time.monotonic() - clocked
+            outcome.startup_s = startup
         finally:
-            watcher.close()
-    print(f'swarm (ros): {message}', file=sys.stderr if code else sys.stdout)
-    for child in children:
-        how = f' after {child.stopped_with}' if child.stopped_with else ''
-        print(f'  {child.spec.name}: exit {child.process.returncode}{how}')
-    return code
+            launch.stop_in_waves(children, STOP_WAVES)
+            session.close()
+    processes = {c.spec.name: {'pid': c.process.pid, 'exit': c.process.returncode,
+                               'cpu_s': None if c.cpu_s is None else round(c.cpu_s, 2)}
+                 for c in children}
+    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra={
+        'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
+        'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
+        'processes': processes})
+    return result, observer, outcome
 
 
 # --------------------------------------------------------------------------- command line
@@ -594,7 +607,6 @@ def parse_grid(text: str) -> tuple:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser of `swarm`."""
-    rclpy_present = importlib.util.find_spec('rclpy') is not None
     parser = OneLineErrorParser(
         prog='swarm', description=__doc__.strip().splitlines()[0])
     parser.add_argument('--robots', type=int, default=None,
@@ -616,16 +628,17 @@ def build_parser() -> argparse.ArgumentParser:
                         help='bag directory to create (default: out/swarm_<time>)')
     parser.add_argument('--no-bag', action='store_true', help='do not record a bag')
     parser.add_argument('--max-sim-time', type=float, default=1800.0,
-                        help='s, stop here if not covered (ros runtime: wall time; '
-                        'default: %(default)s)')
+                        help='s of sim time, stop here if not covered (default: %(default)s)')
     parser.add_argument('--json', type=Path, default=None, help='write the summary JSON here')
     parser.add_argument('--plot', type=Path, default=None,
                         help='PNG of paths over the coverage map (default: out/swarm_<time>.png)')
     parser.add_argument('--no-plot', action='store_true', help='do not write the PNG')
-    parser.add_argument('--runtime', choices=('sim', 'ros'),
-                        default='ros' if rclpy_present else 'sim',
-                        help='sim: embedded, one process; ros: ros2 run per node '
-                        '(default here: %(default)s)')
+    parser.add_argument('--runtime', choices=('sim', 'ros'), default='sim',
+                        help='sim: embedded, one process (default); ros: every node its own '
+                        'rclpy process over DDS, on a sim clock')
+    parser.add_argument('--rate', type=float, default=ClockSettings.rate,
+                        help='ros runtime: sim seconds per wall second at most, in [0.01, 1000] '
+                        '(default: %(default)s)')
     parser.add_argument('-v', '--verbose', action='store_true', help="show nodes' INFO lines")
     return parser
 
@@ -664,31 +677,50 @@ def single_threaded_inference() -> None:
     os.environ.setdefault('OMP_NUM_THREADS', '1')
 
 
+def write_outputs(args: argparse.Namespace, result: SwarmResult,
+                  observer: SwarmObserver) -> None:
+    """Print the summary table; write the plot and the JSON the arguments ask for."""
+    print(format_summary(result))
+    if not args.no_plot:
+        stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+        plot = args.plot or Path('out') / f'swarm_{stamp}.png'
+        write_plot(observer, plot)
+        print(f'plot {plot}')
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result.summary(), indent=2) + '\n', encoding='utf-8')
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the swarm the arguments describe; return the exit code."""
+    config = config_from_args(args)
+    if args.runtime == 'sim':
+        result, observer = run_sim(config)
+        write_outputs(args, result, observer)
+        return 0 if result.covered else 1
+    if importlib.util.find_spec('rclpy') is None:
+        raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
+                         '(or source a ROS 2 Jazzy installation)')
+    settings = ClockSettings(rate=float(args.rate))
+    result, observer, outcome = run_ros(config, settings, args.verbose)
+    write_outputs(args, result, observer)
+    if outcome.code:
+        print(f'swarm (ros): {outcome.message}', file=sys.stderr)
+    return outcome.code
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run `swarm` (console script); 0 when covered, 1 at the time limit, 2 on bad input."""
+    """Run `swarm` (console script); 0 covered, 1 time limit, 2 bad input, 3 a node failed."""
     args = build_parser().parse_args(argv)
     if args.runtime == 'sim':
         single_threaded_inference()
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format='%(levelname)s %(message)s')
     try:
-        config = config_from_args(args)
-        if args.runtime == 'ros':
-            return run_ros(config)
-        result, observer = run_sim(config)
-        print(format_summary(result))
-        if not args.no_plot:
-            stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
-            plot = args.plot or Path('out') / f'swarm_{stamp}.png'
-            write_plot(observer, plot)
-            print(f'plot {plot}')
-        if args.json is not None:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(result.summary(), indent=2) + '\n', encoding='utf-8')
+        return run(args)
     except (ValueError, OSError) as exc:
         print(f'swarm: {exc}', file=sys.stderr)
         return 2
-    return 0 if result.covered else 1
 
 
 if __name__ == '__main__':

@@ -111,10 +111,39 @@ def test_a_failing_step_is_logged_and_the_simulator_keeps_running(monkeypatch):
     graph = Graph()
     monkeypatch.setattr(graph.under_test.spot, 'step', raising(RuntimeError('integrator')))
     graph.executor.spin_for(0.1)
-    assert graph.odom == [] and len(graph.log('ERROR')) == 5
+    # The first tick only starts the model's clock (no step): its odometry goes out.
+    assert len(graph.odom) == 1 and len(graph.log('ERROR')) == 4
     monkeypatch.undo()
     graph.executor.spin_for(0.1)
-    assert len(graph.odom) == 5
+    # The steps that failed are made up: one state per 20 ms of sim time, none missing.
+    stamps = [msgs.odometry_to_pose(m).stamp_ns for m in graph.odom]
+    assert stamps == [5_020_000_000 + 20_000_000 * k for k in range(10)]
+
+
+def test_a_late_timer_call_makes_up_every_missed_step():
+    # rcl skips missed timer periods; a busy process under a sim clock sees /clock in bursts.
+    graph = Graph()
+    graph.under_test.step()
+    graph.executor.now_ns += 100_000_000  # one call 5 periods late
+    graph.under_test.step()
+    graph.executor.spin_for(0.0)  # deliver (the timers due meanwhile find nothing to do)
+    stamps = [msgs.odometry_to_pose(m).stamp_ns for m in graph.odom]
+    assert stamps == [5_000_000_000 + 20_000_000 * k for k in range(6)]
+    assert len(graph.truth) == 1  # every 5th state
+
+
+def test_the_first_tick_starts_the_model_clock_wherever_sim_time_begins(monkeypatch):
+    # Under sim time a node starts at 0 and /clock may begin much later, with one timer call
+    # there (rclpy skips missed periods): the model must not integrate over the gap.
+    graph = Graph()
+    steps = []
+    monkeypatch.setattr(graph.under_test.spot, 'step', steps.append)
+    graph.executor.now_ns = 1000 * 1_000_000_000
+    graph.under_test.step()
+    graph.executor.now_ns += 20_000_000
+    graph.under_test.step()
+    assert graph.under_test.spot.now == pytest.approx(1000.0)  # the stand-in step moved nothing
+    assert steps == [pytest.approx(0.02)]
 
 
 def test_ground_truth_rate_is_a_parameter():

@@ -23,9 +23,9 @@ import time
 from hilbert_coverage_ros import orchestrator
 from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.orchestrator import (
-    Child, overlay_sections, overrides_for, process_plan, ProcessSpec, run_sim, stop_children,
-    supervise, SwarmConfig)
-from hilbert_coverage_ros.runtime import msgs
+    overlay_sections, overrides_for, process_plan, run_sim, SwarmConfig)
+from hilbert_coverage_ros.runtime import launch, msgs
+from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
 import numpy as np
 import pytest
@@ -201,13 +201,16 @@ def test_sim_run_stops_at_the_time_limit_when_not_covered(tmp_path):
     assert 'NOT fully covered' in orchestrator.format_summary(result)
 
 
-def test_process_plan_runs_every_node_in_its_namespace_with_the_params(tmp_path):
+def test_process_plan_runs_every_node_in_its_namespace_with_the_params(tmp_path, monkeypatch):
+    # With ros2cli present: `ros2 run` per node and `ros2 bag record`.
+    monkeypatch.setattr(launch, 'ros2_available', lambda package=launch.PACKAGE: True)
+    monkeypatch.setattr(launch, 'rosbag2_available', lambda: True)
     cfg = config(tmp_path, robots=2, bag=Path('/data/run1'))
     plan = process_plan(cfg, Path('/tmp/overlay.yaml'))
     params = ('--params-file', str(cfg.params_file.resolve()), '--params-file',
-              '/tmp/overlay.yaml')
-    assert plan[0] == ProcessSpec('bag', ('ros2', 'bag', 'record', '-s', 'mcap', '-a', '-o',
-                                          '/data/run1'))
+              '/tmp/overlay.yaml', '--log-level', 'WARN')
+    assert plan[0] == ProcessSpec('bag', ('ros2', 'bag', 'record', '-s', 'mcap', '-a',
+                                          '--use-sim-time', '-o', '/data/run1'))
     assert plan[1] == ProcessSpec('coverage_monitor', ('ros2', 'run', 'hilbert_coverage_ros',
                                                        'coverage_monitor', '--ros-args',
                                                        *params))
@@ -220,6 +223,44 @@ def test_process_plan_runs_every_node_in_its_namespace_with_the_params(tmp_path)
     assert all('__ns:=/robot_1' in p.argv for p in plan[6:])
     assert [p.name for p in process_plan(config(tmp_path, robots=1, bag=None),
                                          Path('o.yaml'))][0] == 'coverage_monitor'
+
+
+def test_without_ros2cli_each_node_runs_its_installed_executable_and_our_recorder(
+        tmp_path, monkeypatch):
+    prefix = tmp_path / 'install'
+    (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages').mkdir(parents=True)
+    (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / launch.PACKAGE).touch()
+    scripts = prefix / 'lib' / launch.PACKAGE
+    scripts.mkdir(parents=True)
+    for exe in launch.NODE_MODULES:
+        (scripts / exe).touch()
+    site = prefix / 'lib' / f'python{sys.version_info.major}.{sys.version_info.minor}'
+    (site / 'site-packages').mkdir(parents=True)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(prefix))
+    monkeypatch.setenv('PATH', str(tmp_path))  # no ros2 here
+    plan = process_plan(config(tmp_path, robots=1, bag=tmp_path / 'bag'), Path('/o.yaml'),
+                        verbose=True)
+    assert plan[0].argv[0] == str(scripts / 'bag_recorder')
+    assert plan[0].argv[-2:] == ('-p', f'output:={tmp_path / "bag"}')
+    assert [p.argv[0] for p in plan[1:]] == [
+        str(scripts / exe) for exe in ('coverage_monitor', 'kinematic_sim', 'spot_bridge',
+                                       'trajectory', 'planner')]
+    assert '--log-level' not in plan[1].argv
+    env = launch.child_environment({'PYTHONPATH': '/elsewhere',
+                                    'HILBERT_COVERAGE_MSGS': 'rosbags'})
+    assert env['PYTHONPATH'].split(':') == [str(site / 'site-packages'), '/elsewhere']
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert env['HILBERT_COVERAGE_MSGS'] == 'ros'
+    assert launch.child_environment({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'})[
+        'ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+
+
+def test_outside_any_install_a_node_runs_as_a_python_module(monkeypatch, tmp_path):
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    monkeypatch.setenv('PATH', str(tmp_path))
+    monkeypatch.setattr(launch.sysconfig, 'get_path', lambda name: str(tmp_path))
+    assert launch.node_command('planner') == [sys.executable, '-m',
+                                              'hilbert_coverage_ros.nodes.planner']
 
 
 def python_child(name, code):
@@ -249,27 +290,26 @@ def test_stop_escalates_sigint_sigterm_sigkill():
     assert [c.process.returncode for c in children] == [-2, -15, -9]
 
 
-def test_supervise_names_the_child_that_died_and_stops_the_rest():
-    sleeper = Child(ProcessSpec('robot_0/planner', ('sleep', '30')),
-                    subprocess.Popen(['sleep', '30'], start_new_session=True))
-    crasher = Child(ProcessSpec('robot_0/spot_bridge', ('python',)),
-                    subprocess.Popen([sys.executable, '-c', 'raise SystemExit(4)'],
-                                     start_new_session=True))
-    code, message = supervise([sleeper, crasher], covered=lambda: False, max_wall_time_s=10.0,
-                              poll_s=0.05, sigint_timeout_s=1.0)
-    assert code == 3 and message == 'robot_0/spot_bridge exited with code 4'
-    assert sleeper.process.returncode == -2 and sleeper.stopped_with == 'SIGINT'
+def test_stop_in_waves_stops_commanders_first_and_the_recorder_last():
+    names = ('bag', 'coverage_monitor', 'robot_0/kinematic_sim', 'robot_0/spot_bridge',
+             'robot_0/planner')
+    children = [python_child(name, POLITE) for name in names]
+    order = []
+    real_stop = launch.stop_children
 
-
-def test_supervise_stops_everyone_when_covered():
-    children = [Child(ProcessSpec(n, ('sleep', '30')),
-                      subprocess.Popen(['sleep', '30'], start_new_session=True))
-                for n in ('coverage_monitor', 'bag')]
-    polls = []
-    code, message = supervise(children, covered=lambda: polls.append(1) or len(polls) > 2,
-                              max_wall_time_s=10.0, poll_s=0.01, sigint_timeout_s=1.0)
-    assert (code, message) == (0, 'covered')
+    def record(batch, **timeouts):
+        order.append(sorted(c.spec.name for c in batch))
+        real_stop(batch, **timeouts)
+    launch.stop_children = record
+    try:
+        stop_in_waves(children, (('planner', 'spot_bridge'),
+                                 ('kinematic_sim', 'coverage_monitor')), sigint_timeout_s=2.0)
+    finally:
+        launch.stop_children = real_stop
+    assert order == [['robot_0/planner', 'robot_0/spot_bridge'],
+                     ['coverage_monitor', 'robot_0/kinematic_sim'], ['bag']]
     assert all(c.process.returncode is not None for c in children)
+    assert all(c.cpu_s is not None and c.cpu_s >= 0.0 for c in children)
 
 
 def test_cli_writes_json_with_the_design_keys_and_refuses_bad_input(tmp_path, monkeypatch,

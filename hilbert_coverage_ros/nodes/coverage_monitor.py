@@ -28,11 +28,10 @@ from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import CoverageStats, CoverageTracker
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S)
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params
 import numpy as np
 
-QOS_DEPTH = 10
 MAP_TOPIC = '/coverage/map'
 STATS_TOPIC = '/coverage/stats'
 
@@ -86,12 +85,12 @@ class CoverageMonitorNode:
         self.map = map_from_params(p)
         self.tracker = CoverageTracker(self.map.free_mask, p.robots)
         self.robot_names = [f'{p.robot_prefix}{i}' for i in range(p.robots)]
-        self.map_pub = node.create_publisher(msgs.OccupancyGrid, MAP_TOPIC, QOS_DEPTH)
-        self.stats_pub = node.create_publisher(msgs.DiagnosticArray, STATS_TOPIC, QOS_DEPTH)
+        self.map_pub = node.create_publisher(msgs.OccupancyGrid, MAP_TOPIC, qos.LATCHED)
+        self.stats_pub = node.create_publisher(msgs.DiagnosticArray, STATS_TOPIC, qos.STREAM)
         for robot, name in enumerate(self.robot_names):
             node.create_subscription(
                 msgs.Odometry, f'/{name}/odom',
-                guarded(node, f'/{name}/odom', self._odom_callback(robot)), QOS_DEPTH)
+                guarded(node, f'/{name}/odom', self._odom_callback(robot)), qos.SENSOR)
         node.create_timer(p.publish_period_s, guarded(node, 'publish', self.publish))
         self.announced_covered = False
 
@@ -131,3 +130,7 @@ def main() -> None:
     """Run the coverage monitor (console script `coverage_monitor`)."""
     from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(CoverageMonitorNode, 'coverage_monitor'))
+
+
+if __name__ == '__main__':
+    main()

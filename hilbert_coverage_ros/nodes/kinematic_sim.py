@@ -27,16 +27,16 @@ difference between the two.
 from dataclasses import dataclass
 import math
 import sys
-from typing import Any
+from typing import Any, Optional
 
 from hilbert_coverage_ros.nodes.common import guarded, now_ns, NS_PER_S, world_to_body
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params
 from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 
-QOS_DEPTH = 10
 _MODEL = KinematicConfig()
+MAX_CATCH_UP_STEPS = 50  # steps one late timer call makes up one by one (1 s at 50 Hz)
 
 
 @dataclass
@@ -90,16 +90,17 @@ class KinematicSimNode:
         self.params = p = declare_params(node, KinematicSimParams)
         self.spot = KinematicSpot(p.model_config(),
                                   start_pose=(p.start_x_m, p.start_y_m, p.start_theta_rad))
-        self.spot.now = now_ns(node) / NS_PER_S  # the model's clock is the node clock
         # The robot side of the stub SDK: the bridge's commands arrive here already leased.
         self.spot.acquire_lease()
-        self.odom_pub = node.create_publisher(msgs.Odometry, 'odom', QOS_DEPTH)
-        self.truth_pub = node.create_publisher(msgs.Odometry, 'ground_truth', QOS_DEPTH)
+        self.odom_pub = node.create_publisher(msgs.Odometry, 'odom', qos.STREAM)
+        self.truth_pub = node.create_publisher(msgs.Odometry, 'ground_truth', qos.STREAM)
         node.create_subscription(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
                                  guarded(node, 'sdk/se2_trajectory', self.on_trajectory),
-                                 QOS_DEPTH)
+                                 qos.PLAN)
         node.create_timer(1.0 / p.rate_hz, guarded(node, 'step', self.step))
-        self.steps = 0
+        self.steps = 0  # states published
+        self.period_ns = round(NS_PER_S / p.rate_hz)
+        self.last_step_ns: Optional[int] = None  # sim time the model has reached
 
     def on_trajectory(self, msg: Any) -> None:
         """Hand a trajectory command to the model (no points: stop)."""
@@ -114,17 +115,40 @@ class KinematicSimNode:
             self.node.get_logger().warning(f'sdk/se2_trajectory: refused: {result.message}')
 
     def step(self) -> None:
-        """Advance the model to the node clock and publish odometry and ground truth."""
-        p = self.params
+        """
+        Advance the model in fixed steps up to the node clock, publishing each step's state.
+
+        A timer call late by several periods (rcl skips missed periods, and under a sim clock a
+        busy process sees /clock in bursts) makes the missed steps up, so the model integrates
+        and reports at rate_hz of sim time whatever the scheduling. The first call only starts
+        the model's clock: under sim time a node starts at 0 and /clock may begin anywhere.
+        """
         now = now_ns(self.node)
-        dt = now / NS_PER_S - self.spot.now
-        if dt > 0.0:
-            self.spot.step(dt)
+        if self.last_step_ns is None:
+            self.last_step_ns = now
+            self.spot.now = now / NS_PER_S
+            self.publish_state(now)
+            return
+        due = (now - self.last_step_ns) // self.period_ns
+        if due > MAX_CATCH_UP_STEPS:  # a clock jump: one long step, then the last ones
+            lump_ns = (due - MAX_CATCH_UP_STEPS) * self.period_ns
+            self.spot.step(lump_ns / NS_PER_S)
+            self.last_step_ns += lump_ns
+            due = MAX_CATCH_UP_STEPS
+        for _ in range(max(0, due)):
+            self.spot.step(self.period_ns / NS_PER_S)
+            self.last_step_ns += self.period_ns
+            self.publish_state(self.last_step_ns)
+
+    def publish_state(self, stamp_ns: int) -> None:
+        """Publish odometry (and every ground_truth_every steps ground truth) stamped stamp_ns."""
+        p = self.params
         state = self.spot.robot_state()
         vx, vy = world_to_body(state.vx, state.vy, state.theta)
         self.odom_pub.publish(msgs.odometry(
-            state.x, state.y, state.theta, vx, vy, state.omega, now, frame_id=p.odom_frame,
-            child_frame_id=p.base_frame, position_variance=p.odom_position_noise_m ** 2))
+            state.x, state.y, state.theta, vx, vy, state.omega, stamp_ns,
+            frame_id=p.odom_frame, child_frame_id=p.base_frame,
+            position_variance=p.odom_position_noise_m ** 2))
         self.steps += 1
         if self.steps % p.ground_truth_every:
             return
@@ -132,7 +156,7 @@ class KinematicSimNode:
         tvx, tvy, tomega = self.spot.ground_truth_velocity()
         bvx, bvy = world_to_body(tvx, tvy, theta)
         self.truth_pub.publish(msgs.odometry(
-            x, y, theta, bvx, bvy, tomega, now, frame_id=p.world_frame,
+            x, y, theta, bvx, bvy, tomega, stamp_ns, frame_id=p.world_frame,
             child_frame_id=p.base_frame))
 
 
@@ -140,3 +164,7 @@ def main() -> None:
     """Run the kinematic simulator (console script `kinematic_sim`)."""
     from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(KinematicSimNode, 'kinematic_sim'))
+
+
+if __name__ == '__main__':
+    main()

@@ -31,11 +31,10 @@ from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.planning import CoveragePlanner, locate, make_actor
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params
 import numpy as np
 
-QOS_DEPTH = 10
 COVERAGE_TOPIC = '/coverage/map'
 
 
@@ -78,12 +77,12 @@ class PlannerNode:
         self.planner = CoveragePlanner(
             self.map.free_mask, make_actor(p.policy, self.map, indexer, p.policy_seed),
             horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s)
-        self.waypoints_pub = node.create_publisher(msgs.Path, 'waypoints', QOS_DEPTH)
+        self.waypoints_pub = node.create_publisher(msgs.Path, 'waypoints', qos.PLAN)
         node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
-                                 QOS_DEPTH)
+                                 qos.SENSOR)
         if p.use_shared_coverage:
             node.create_subscription(msgs.OccupancyGrid, COVERAGE_TOPIC,
-                                     guarded(node, COVERAGE_TOPIC, self.on_coverage), QOS_DEPTH)
+                                     guarded(node, COVERAGE_TOPIC, self.on_coverage), qos.LATCHED)
         self.announced_complete = False
         node.get_logger().info(
             f'policy {p.policy!r} on a {self.map.width}x{self.map.height} map of '
@@ -139,3 +138,7 @@ def main() -> None:
     """Run the planner node (console script `planner`)."""
     from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(PlannerNode, 'planner'))
+
+
+if __name__ == '__main__':
+    main()

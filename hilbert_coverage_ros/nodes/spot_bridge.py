@@ -33,13 +33,12 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, now_ns, NS_PER_S, Rejected)
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params
 from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 import numpy as np
 
-QOS_DEPTH = 10
 SDKS = ('sim', 'bosdyn')
 
 
@@ -234,7 +233,7 @@ class SpotBridgeNode:
         self.zones = parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
         self.watchdog = safety.Watchdog(p.setpoint_timeout_s, p.odom_timeout_s)
         command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
-                                            QOS_DEPTH)
+                                            qos.PLAN)
         self.sdk = connect_sdk(p, command_pub, self.zones)
         # Spot's order: E-Stop check-in (motor power allowed), body lease, then power on.
         self.sdk.estop_check_in()
@@ -242,11 +241,11 @@ class SpotBridgeNode:
         self.lease = self.sdk.acquire_lease()
         self.sdk.power_on()
         self.skew = self.sdk.time_sync()
-        self.status_pub = node.create_publisher(msgs.DiagnosticArray, 'status', QOS_DEPTH)
+        self.status_pub = node.create_publisher(msgs.DiagnosticArray, 'status', qos.STREAM)
         node.create_subscription(msgs.MultiDOFJointTrajectory, 'trajectory',
-                                 guarded(node, 'trajectory', self.on_trajectory), QOS_DEPTH)
+                                 guarded(node, 'trajectory', self.on_trajectory), qos.PLAN)
         node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
-                                 QOS_DEPTH)
+                                 qos.SENSOR)
         node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control))
         node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync))
         node.create_timer(p.lease_keepalive_period_s,
@@ -309,6 +308,27 @@ class SpotBridgeNode:
             self.node.get_logger().warning(f'watchdog: {reason}: stop sent')
         self.sdk.update(now)
 
+    def close(self) -> None:
+        """
+        Stop the robot and return the lease: the runtime calls this on every shutdown path.
+
+        (Ctrl-C, SIGTERM, an external context shutdown), before the node is destroyed, so the
+        stop still goes out. Each step runs even if the one before it fails.
+        """
+        logger = self.node.get_logger()
+        try:
+            self.sdk.stop()
+            self.counts['stops_sent'] += 1
+            self.executing = False
+            self.last_command = 'stop: shutdown'
+        except Exception as exc:  # noqa: B902 - the lease must still go back
+            logger.error(f'shutdown: stop failed: {type(exc).__name__}: {exc}')
+        try:
+            self.sdk.return_lease()
+        except Exception as exc:  # noqa: B902 - nothing more to do on the way out
+            logger.error(f'shutdown: returning the lease failed: {type(exc).__name__}: {exc}')
+        logger.info('shutdown: robot stopped, lease returned')
+
     def on_estop(self) -> None:
         """Check in with the E-Stop endpoint."""
         self.sdk.estop_check_in()
@@ -355,3 +375,7 @@ def main() -> None:
     """Run the Spot bridge (console script `spot_bridge`)."""
     from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(SpotBridgeNode, 'spot_bridge'))
+
+
+if __name__ == '__main__':
+    main()

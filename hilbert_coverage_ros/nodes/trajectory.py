@@ -26,11 +26,9 @@ from typing import Any
 
 from hilbert_coverage_ros import trajectory
 from hilbert_coverage_ros.nodes.common import check_frame, check_fresh, guarded, now_ns, Rejected
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params
 import numpy as np
-
-QOS_DEPTH = 10
 
 
 @dataclass
@@ -81,10 +79,10 @@ class TrajectoryNode:
         self.node = node
         self.params = declare_params(node, TrajectoryParams)
         self.trajectory_pub = node.create_publisher(
-            msgs.MultiDOFJointTrajectory, 'trajectory', QOS_DEPTH)
-        self.path_pub = node.create_publisher(msgs.Path, 'trajectory_path', QOS_DEPTH)
+            msgs.MultiDOFJointTrajectory, 'trajectory', qos.PLAN)
+        self.path_pub = node.create_publisher(msgs.Path, 'trajectory_path', qos.PLAN)
         node.create_subscription(msgs.Path, 'waypoints',
-                                 guarded(node, 'waypoints', self.on_waypoints), QOS_DEPTH)
+                                 guarded(node, 'waypoints', self.on_waypoints), qos.PLAN)
 
     def on_waypoints(self, msg: Any) -> None:
         """Time-parameterise a plan and publish it with the reference time 'now'."""
@@ -108,3 +106,7 @@ def main() -> None:
     """Run the trajectory node (console script `trajectory`)."""
     from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(TrajectoryNode, 'trajectory'))
+
+
+if __name__ == '__main__':
+    main()

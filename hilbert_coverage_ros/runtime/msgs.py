@@ -729,3 +729,9 @@ Odometry = msg_class('nav_msgs/msg/Odometry')
 OccupancyGrid = msg_class('nav_msgs/msg/OccupancyGrid')
 MultiDOFJointTrajectory = msg_class('trajectory_msgs/msg/MultiDOFJointTrajectory')
 DiagnosticArray = msg_class('diagnostic_msgs/msg/DiagnosticArray')
+
+
+def select_backend(name: str) -> None:
+    """TEMPORARY (replaced by the backend work): refuse a backend other than the one in use."""
+    if name != BACKEND:
+        raise ValueError(f'message backend {name!r} requested, {BACKEND!r} in use')

@@ -13,43 +13,141 @@
 # limitations under the License.
 
 """
-The rclpy entry points: a node's main() and a topic watcher; the only module importing rclpy.
+The rclpy runtime: a node's main(), its shutdown, and the orchestrator's own node.
 
-Written to rclpy's real API (type-checked against its sources by test_runtime_ros_typecheck.py).
+The only module that imports rclpy. Importing it switches the message classes to rosidl's.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+import contextlib
+from pathlib import Path
+import signal
+import sys
 from typing import Any, Optional
 
+from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime.params import parse_ros2_params
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import serialize_message as _serialize_message
 from rclpy.signals import SignalHandlerOptions
+
+msgs.select_backend('ros')
+
+# Signals that end a node cleanly; a node's stop handlers run before the context goes down.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+SPIN_PERIOD_S = 0.1  # s, the longest a stop request waits for the executor to return
+ACK_TIMEOUT_S = 0.5  # s, how long the last messages (a stop command) may take to be acked
+
+
+class StopRequest:
+    """The first stop signal received while installed (a context manager)."""
+
+    def __init__(self) -> None:
+        """Record nothing yet."""
+        self.signal: Optional[int] = None
+        self._previous: dict = {}
+
+    def _on_signal(self, signum: int, _frame: Any) -> None:
+        if self.signal is None:
+            self.signal = signum
+
+    def __enter__(self) -> 'StopRequest':
+        """Catch STOP_SIGNALS: a second Ctrl-C while stopping does not cut the stop short."""
+        for sig in STOP_SIGNALS:
+            self._previous[sig] = signal.signal(sig, self._on_signal)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        """Restore the previous handlers."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def one_line(exc: BaseException) -> str:
+    """Return an exception's message on one line (YAML and rcl errors span several)."""
+    return ' '.join(str(exc).split())
+
+
+def params_files(args: Sequence[str]) -> list:
+    """Return the --params-file arguments of a command line's --ros-args sections."""
+    files, in_ros_args = [], False
+    for i, arg in enumerate(args):
+        if arg == '--ros-args':
+            in_ros_args = True
+        elif arg == '--':
+            in_ros_args = False
+        elif in_ros_args and arg == '--params-file' and i + 1 < len(args):
+            files.append(args[i + 1])
+    return files
+
+
+def init_rclpy(args: Optional[list[str]], program: str) -> bool:
+    """
+    Initialise rclpy without its signal handlers; print one line and return False if refused.
+
+    The params files are read first (ValueError / OSError in one line, where rcl would print
+    its own error beside ours); then rcl parses --ros-args.
+    """
+    try:
+        for path in params_files(sys.argv if args is None else args):
+            parse_ros2_params(Path(path).read_text(encoding='utf-8'), path)
+    except (ValueError, OSError) as exc:
+        print(f'{program}: cannot start: {one_line(exc)}', file=sys.stderr)
+        return False
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # noqa: B902 - RCLError is not importable by a stable name
+        print(f'{program}: cannot start: {one_line(exc)}', file=sys.stderr)
+        return False
+    return True
+
+
+def flush_publishers(node: Node, timeout_s: float = ACK_TIMEOUT_S) -> None:
+    """Wait until the subscribers of every publisher of node acknowledged what it sent."""
+    for publisher in node.publishers:
+        if publisher.get_subscription_count() > 0:
+            with contextlib.suppress(Exception):
+                publisher.wait_for_all_acked(Duration(seconds=timeout_s))
 
 
 def run_node(node_class: Callable[[Node], Any], node_name: str,
              args: Optional[list[str]] = None) -> int:
     """
-    Init rclpy, wrap an rclpy Node in node_class, spin until shutdown; return an exit code.
+    Init rclpy, wrap an rclpy Node in node_class, spin until a stop; return an exit code.
 
-    A node whose set-up fails on a bad parameter or a missing file logs one fatal line and
-    returns 2; Ctrl-C and external shutdown end it cleanly with 0.
+    A node whose set-up fails on a bad parameter (wrong type, out of range) or a missing file
+    logs one fatal line and returns 2. SIGINT, SIGTERM, SIGHUP and an external shutdown end it
+    with 0 after the node's `close()` (if it has one: the bridge stops the robot and returns the
+    lease) has run and its last messages are acknowledged.
     """
-    rclpy.init(args=args)
-    node = Node(node_name)
-    try:
-        try:
-            node_class(node)
-        except (ValueError, OSError) as exc:
-            node.get_logger().fatal(f'cannot start: {exc}')
+    with StopRequest() as stop:
+        if not init_rclpy(args, node_name):
             return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        node = Node(node_name)
+        wrapped = None
+        try:
+            try:
+                wrapped = node_class(node)
+            except (ValueError, OSError, ParameterException) as exc:
+                node.get_logger().fatal(f'cannot start: {type(exc).__name__}: {one_line(exc)}')
+                return 2
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            with contextlib.suppress(ExternalShutdownException):
+                while stop.signal is None and rclpy.ok():
+                    executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+        finally:
+            close = getattr(wrapped, 'close', None)
+            if close is not None and rclpy.ok():
+                close()
+                flush_publishers(node)
+            node.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 
@@ -58,27 +156,74 @@ def serialize_message(msg: Any) -> bytes:
     return _serialize_message(msg)
 
 
-class TopicWatcher:
-    """A small rclpy node that keeps the latest message of one topic (the orchestrator's eye)."""
+def steady_clock() -> Clock:
+    """Return a monotonic clock for timers that must run whatever ROS time does."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
 
-    def __init__(self, msg_type: Any, topic: str, node_name: str = 'swarm_watcher',
-                 args: Optional[list[str]] = None) -> None:
-        """Subscribe to topic; Ctrl-C stays a KeyboardInterrupt for the caller to handle."""
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+class RosSession:
+    """The orchestrator's rclpy node and executor (no signal handlers: it handles Ctrl-C)."""
+
+    def __init__(self, node_name: str, args: Optional[list[str]] = None) -> None:
+        """Initialise rclpy and make the node; ValueError if rcl refuses to start."""
+        if not init_rclpy(args, node_name):
+            raise ValueError('rclpy could not be initialised (see above)')
         self.node = Node(node_name)
-        self.latest: Any = None
-        self.count = 0
-        self.node.create_subscription(msg_type, topic, self._on_message, 10)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
 
-    def _on_message(self, msg: Any) -> None:
-        self.latest = msg
-        self.count += 1
+    def spin_once(self, timeout_s: float) -> None:
+        """Run at most one ready callback, waiting at most timeout_s for one."""
+        self.executor.spin_once(timeout_sec=max(0.0, timeout_s))
 
-    def spin_once(self, timeout_sec: float) -> None:
-        """Process what has arrived, waiting at most timeout_sec."""
-        rclpy.spin_once(self.node, timeout_sec=timeout_sec)
+    def node_names(self) -> set:
+        """Return the fully qualified names of the nodes discovered so far."""
+        return {('' if ns == '/' else ns) + '/' + name
+                for name, ns in self.node.get_node_names_and_namespaces()}
+
+    def subscriber_nodes(self, topic: str) -> set:
+        """Return the fully qualified names of the nodes subscribed to a topic."""
+        return {_fqn(info) for info in self.node.get_subscriptions_info_by_topic(topic)}
+
+    def publisher_nodes(self, topic: str) -> set:
+        """Return the fully qualified names of the nodes publishing a topic."""
+        return {_fqn(info) for info in self.node.get_publishers_info_by_topic(topic)}
 
     def close(self) -> None:
         """Destroy the node and shut rclpy down."""
+        self.executor.shutdown(timeout_sec=0.0)
         self.node.destroy_node()
         rclpy.try_shutdown()
+
+    def __enter__(self) -> 'RosSession':
+        """Return self."""
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        """Close."""
+        self.close()
+
+
+def _fqn(info: Any) -> str:
+    namespace = info.node_namespace
+    return ('' if namespace == '/' else namespace) + '/' + info.node_name
+
+
+def endpoint_qos(infos: Iterator[Any]) -> Any:
+    """
+    Return the subscription profile that matches every publisher described by infos.
+
+    As rosbag2 adapts: reliable only if every publisher is reliable, transient local only if
+    every publisher is (so a latched map is recorded at once); keep-last with a deep queue.
+    """
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    infos = list(infos)
+    reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                                   for i in infos)
+    latched = bool(infos) and all(
+        i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    return QoSProfile(
+        depth=1000,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)

@@ -30,8 +30,9 @@ import traceback
 from typing import Any, NamedTuple, Optional
 
 from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime.bag_writer import BagWriter
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
-from rosbags.rosbag2 import StoragePlugin, Writer
+from hilbert_coverage_ros.runtime.qos import spec_of
 
 _TOKEN = r'[A-Za-z_][A-Za-z0-9_]*'
 _NODE_NAME_RE = re.compile(rf'^{_TOKEN}$')
@@ -288,6 +289,10 @@ class SimPublisher:
         self.msg_type = msg_type
         self.topic_name = topic_name
         self.qos = qos
+        spec = spec_of(qos)
+        # What a transient-local publisher keeps for subscribers that join later.
+        self.latched: Optional[collections.deque] = (
+            collections.deque(maxlen=spec.depth) if spec.transient_local else None)
 
     def publish(self, msg: Any) -> None:
         """Publish a message; TypeError (as in rclpy) if it is not of the publisher's type."""
@@ -482,6 +487,7 @@ class SimExecutor:
         self._timer_count = 0
         self._queue: collections.deque[tuple[SimSubscription, Any]] = collections.deque()
         self._subscriptions: dict[str, list[SimSubscription]] = {}
+        self._publishers: dict[str, list[SimPublisher]] = {}
         self._topic_types: dict[str, type] = {}
         self._publish_hooks: list[Callable[[str, Any, int], None]] = []
         self._deliveries_at_instant = 0
@@ -511,6 +517,9 @@ class SimExecutor:
         for subscription in node.subscriptions:
             self._subscriptions[subscription.topic_name].remove(subscription)
         node.subscriptions.clear()
+        for publisher in node.publishers:
+            self._publishers[publisher.topic_name].remove(publisher)
+        node.publishers.clear()
         self._queue = collections.deque(item for item in self._queue if item[0].node is not node)
         if node in self.nodes:
             self.nodes.remove(node)
@@ -525,15 +534,29 @@ class SimExecutor:
     def add_publisher(self, publisher: SimPublisher) -> None:
         """Register a publisher; one message type per topic, as in ROS."""
         self._check_type(publisher.node, publisher.topic_name, publisher.msg_type)
+        self._publishers.setdefault(publisher.topic_name, []).append(publisher)
 
     def add_subscription(self, subscription: SimSubscription) -> None:
-        """Register a subscription."""
+        """
+        Register a subscription.
+
+        A transient-local subscription receives what the topic's transient-local publishers
+        keep (their last `depth` messages), as a late joiner does over DDS.
+        """
         self._check_type(subscription.node, subscription.topic_name, subscription.msg_type)
         self._subscriptions.setdefault(subscription.topic_name, []).append(subscription)
+        if spec_of(subscription.qos).transient_local:
+            for publisher in self._publishers.get(subscription.topic_name, ()):
+                for msg in publisher.latched or ():
+                    self._queue.append((subscription, msg))
 
     def subscriptions(self, topic: str) -> list[SimSubscription]:
         """Return the subscriptions of a resolved topic."""
         return list(self._subscriptions.get(topic, ()))
+
+    def publishers(self, topic: str) -> list[SimPublisher]:
+        """Return the publishers of a resolved topic."""
+        return list(self._publishers.get(topic, ()))
 
     def topic_types(self) -> dict[str, str]:
         """Return {topic: type name} of every topic with a publisher or subscription."""
@@ -563,6 +586,8 @@ class SimExecutor:
         """Queue msg for the subscriptions of the publisher's topic (SimPublisher calls this)."""
         topic = publisher.topic_name
         self.message_count += 1
+        if publisher.latched is not None:
+            publisher.latched.append(msg)
         for hook in self._publish_hooks:
             hook(topic, msg, self.now_ns)
         for subscription in self._subscriptions.get(topic, ()):
@@ -652,45 +677,30 @@ class SimBagRecorder:
     published. Use as a context manager or call close().
     """
 
-    STORAGE = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
-
     def __init__(self, executor: SimExecutor, path: Any, topics: Optional[Sequence[str]] = None,
                  storage: str = 'mcap') -> None:
         """Record topics (all if None) to a new bag directory at path."""
-        if storage not in self.STORAGE:
-            raise ValueError(f'storage: expected one of {sorted(self.STORAGE)}, got {storage!r}')
-        self.path = Path(path)
-        if self.path.exists():
-            raise FileExistsError(f'bag {str(self.path)!r} exists already')
+        self._bag = BagWriter(path, storage)
+        self.path = self._bag.path
         self.topics = None if topics is None else frozenset(topics)
-        self.counts: dict[str, int] = {}
+        self.counts = self._bag.counts
         self._executor = executor
-        self._connections: dict[str, Any] = {}
-        self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
-                              storage_plugin=self.STORAGE[storage])
-        self._writer.open()
-        self._closed = False
         executor.add_publish_hook(self._on_publish)
 
     def _on_publish(self, topic: str, msg: Any, time_ns: int) -> None:
         if self.topics is not None and topic not in self.topics:
             return
-        connection = self._connections.get(topic)
-        if connection is None:
-            connection = self._writer.add_connection(topic, msgs.type_name(msg),
-                                                     typestore=msgs.TYPESTORE)
-            self._connections[topic] = connection
-            self.counts[topic] = 0
-        self._writer.write(connection, time_ns, msgs.serialize_cdr(msg))
-        self.counts[topic] += 1
+        if not self._bag.has_topic(topic):
+            publisher = self._executor.publishers(topic)[0]
+            self._bag.add_topic(topic, msgs.type_name(msg), spec_of(publisher.qos))
+        self._bag.write(topic, time_ns, msgs.serialize_cdr(msg))
 
     def close(self) -> None:
         """Stop recording and finish the bag (index and metadata.yaml)."""
-        if self._closed:
+        if self._bag.closed:
             return
-        self._closed = True
         self._executor.remove_publish_hook(self._on_publish)
-        self._writer.close()
+        self._bag.close()
 
     def __enter__(self) -> 'SimBagRecorder':
         """Return self."""
