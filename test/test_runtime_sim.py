@@ -215,6 +215,75 @@ def test_parameters_take_overrides_of_the_same_ros_type_only(tmp_path):
         other.declare_parameter('rate', 1.0)
 
 
+def _descriptor(lo, hi, step=0, description='limit'):
+    if isinstance(lo, float):
+        limits = msgs.make('rcl_interfaces/msg/FloatingPointRange', from_value=lo, to_value=hi,
+                           step=float(step))
+        return msgs.make('rcl_interfaces/msg/ParameterDescriptor', description=description,
+                         read_only=True, floating_point_range=[limits])
+    limits = msgs.make('rcl_interfaces/msg/IntegerRange', from_value=lo, to_value=hi, step=step)
+    return msgs.make('rcl_interfaces/msg/ParameterDescriptor', description=description,
+                     read_only=True, integer_range=[limits])
+
+
+@pytest.mark.parametrize('lo, hi, step, value, accepted', [
+    (0.0, 1.0, 0, 1.0, True),
+    (0.0, 1.0, 0, 0.0, True),
+    (0.0, 1.0, 0, 1.0 + 1e-7, True),  # rclpy's PARAM_REL_TOL (1e-6) on the bound
+    (0.0, 1.0, 0, 1.0 + 1e-5, False),
+    (0.0, 1.0, 0, -1e-300, False),
+    (0.0, 1.0, 0, float('nan'), False),
+    (0.0, 1.0, 0, float('inf'), False),
+    (1.0, 0.0, 0, 0.5, True),  # from_value > to_value: rclpy takes min and max
+    (0.0, 1.0, 0.25, 0.5, True),
+    (0.0, 1.0, 0.25, 0.6, False),
+    (1, 10, 0, 10, True),
+    (1, 10, 0, 11, False),
+    (1, 10, 0, 0, False),
+    (1, 10, 3, 7, True),
+    (1, 10, 3, 8, False),
+    (1, 10, 3, 10, True),  # a bound is always valid, step or not
+])
+def test_declare_parameter_applies_the_descriptor_range_as_rclpy_does(
+        lo, hi, step, value, accepted):
+    default = lo if lo <= hi else hi
+    node = SimNode('limits', '/robot_0', SimExecutor(), parameter_overrides={'limit': value})
+    descriptor = _descriptor(lo, hi, step)
+    if accepted:
+        assert node.declare_parameter('limit', default, descriptor).value == value
+        assert node.describe_parameter('limit') is descriptor
+    else:
+        with pytest.raises(ValueError, match='Invalid parameter value .* out of range|step'):
+            node.declare_parameter('limit', default, descriptor)
+        assert not node.has_parameter('limit')
+        with pytest.raises(ValueError, match='not declared'):
+            node.describe_parameter('limit')
+
+
+def test_declare_parameter_checks_the_default_and_keeps_name_and_type_in_the_descriptor():
+    node = SimNode('limits', '/', SimExecutor())
+    with pytest.raises(ValueError, match='Min: 1, Max: 10, value: 0'):
+        node.declare_parameter('count', 0, _descriptor(1, 10))
+    descriptor = _descriptor(0.0, 1.0)
+    descriptor.name, descriptor.type = 'ignored', 0
+    node.declare_parameter('gain', 0.5, descriptor)
+    described = node.describe_parameter('gain')
+    assert (described.name, described.type, described.read_only) == ('gain', 3, True)
+    # Without a descriptor: one with the type of the default, as rclpy makes it.
+    node.declare_parameter('frame', 'map')
+    plain = node.describe_parameter('frame')
+    assert (plain.name, plain.type, plain.read_only, plain.dynamic_typing) == (
+        'frame', 4, False, False)
+    node.declare_parameter('anything')
+    assert node.describe_parameter('anything').dynamic_typing
+
+
+def test_a_range_of_the_other_number_type_does_not_apply():
+    node = SimNode('limits', '/', SimExecutor())
+    assert node.declare_parameter('n', 50, _descriptor(0.0, 1.0)).value == 50
+    assert node.declare_parameter('x', 50.0, _descriptor(0, 1)).value == 50.0
+
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_bag_recorder_writes_a_rosbag2_that_rosbags_reads(tmp_path, storage):
     executor = SimExecutor(start_time_ns=1_000)

@@ -21,6 +21,7 @@ import math
 from typing import Any
 
 from hilbert_coverage_ros import grid
+from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
 
 NS_PER_S = 1_000_000_000
 
@@ -68,19 +69,48 @@ def guarded(node: Any, name: str, callback: Callable[..., None]) -> Callable[...
     return run
 
 
+# Bounds of the parameter ranges that several nodes share. A map side of 100 000 cells is far
+# beyond any site even at the smallest cell size; map-frame coordinates within 1000 km keep
+# float64 cell arithmetic exact to well under a micrometre.
+MAX_MAP_SIDE_CELLS = 100_000
+MAX_MAP_COORDINATE_M = 1e6
+MIN_TIME_S = 1e-3  # s, periods and timeouts that must be > 0: a millisecond at least
+MAX_TIME_S = 3600.0  # s, periods, timeouts and ages: an hour at most
+MAX_SPEED_MPS = 10.0  # m/s; Spot's hardware limit is 1.6
+MAX_TURN_RATE_RADPS = 20.0  # rad/s, about 3 turns a second
+MAX_ACCELERATION_MPS2 = 50.0  # m/s^2, about 5 g
+MAX_ANGULAR_ACCELERATION_RADPS2 = 100.0  # rad/s^2
+MIN_LIMIT = 1e-3  # speed, acceleration and gain limits must be > 0: this at least
+
+
 @dataclass
 class MapParams:
     """The coverage map, as every map-aware node (planner, coverage_monitor) declares it."""
 
-    map_yaml: str = ''  # nav2 map_server YAML; empty: generate the map from the fields below
-    map_width_cells: int = 16  # generated map: columns
-    map_height_cells: int = 16  # generated map: rows
-    map_obstacle_density: float = 0.1  # generated map: fraction of cells blocked, [0, 1)
-    map_reward_zones: int = 0  # generated map: reward-zone cells (an observation channel)
-    map_seed: int = 0  # generated map: random seed (same seed, same map in every node)
-    map_cell_size_m: float = 2.0  # m, generated map: side of one cell (a YAML brings its own)
-    map_origin_x_m: float = 0.0  # m, generated map: map-frame x of the corner of cell (0, 0)
-    map_origin_y_m: float = 0.0  # m, generated map: map-frame y of the corner of cell (0, 0)
+    map_yaml: str = param('', 'nav2 map_server YAML; empty: generate the map from the map_* '
+                              'fields (a YAML brings its own size, cell size and origin)')
+    map_width_cells: int = param(16, 'generated map: columns', lo=1, hi=MAX_MAP_SIDE_CELLS)
+    map_height_cells: int = param(16, 'generated map: rows', lo=1, hi=MAX_MAP_SIDE_CELLS)
+    map_obstacle_density: float = param(
+        0.1, 'generated map: fraction of cells blocked (1 would leave no free cell)',
+        lo=0.0, hi=0.99)
+    map_reward_zones: int = param(
+        0, 'generated map: reward-zone cells (an observation channel)', lo=0,
+        hi=MAX_MAP_SIDE_CELLS ** 2, constraints='at most the free cells of the map')
+    map_seed: int = param(0, 'generated map: random seed (same seed, same map in every node)',
+                          lo=0, hi=INT64_MAX)
+    map_cell_size_m: float = param(2.0, 'm, generated map: side of one cell',
+                                   lo=1e-3, hi=1e3)
+    map_origin_x_m: float = param(
+        0.0, 'm, generated map: map-frame x of the corner of cell (0, 0) (within 1000 km)',
+        lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
+    map_origin_y_m: float = param(
+        0.0, 'm, generated map: map-frame y of the corner of cell (0, 0) (within 1000 km)',
+        lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
+
+    def __post_init__(self) -> None:
+        """Refuse values outside their ranges."""
+        check_ranges(self)
 
 
 def map_from_params(params: MapParams) -> grid.GridMap:

@@ -27,9 +27,10 @@ from typing import Any
 from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import CoverageStats, CoverageTracker
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S)
+    check_frame, check_fresh, guarded, map_from_params, MapParams, MAX_TIME_S, MIN_TIME_S, now_ns,
+    NS_PER_S)
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import declare_params, param
 import numpy as np
 
 QOS_DEPTH = 10
@@ -41,19 +42,15 @@ STATS_TOPIC = '/coverage/stats'
 class CoverageMonitorParams(MapParams):
     """Parameters of the coverage monitor (the map fields come from MapParams)."""
 
-    robots: int = 4  # robots to watch: /<robot_prefix>0/odom .. /<robot_prefix>(N-1)/odom
-    robot_prefix: str = 'robot_'  # robot namespaces are /<robot_prefix><i>
-    publish_period_s: float = 1.0  # s, period of /coverage/map and /coverage/stats
-    odom_frame: str = 'odom'  # frame the odometry must be in (coincides with map)
-    max_odom_age_s: float = 0.5  # s, older odometry is rejected as stale
-    map_frame: str = 'map'  # frame of the published coverage map
-
-    def __post_init__(self) -> None:
-        """Refuse values the monitor cannot run with."""
-        if self.robots < 1:
-            raise ValueError(f'robots must be >= 1, got {self.robots}')
-        if not self.publish_period_s > 0.0:
-            raise ValueError(f'publish_period_s must be > 0, got {self.publish_period_s}')
+    robots: int = param(4, 'robots to watch: /<robot_prefix>0/odom .. /<robot_prefix>(N-1)/odom',
+                        lo=1, hi=1000)
+    robot_prefix: str = param('robot_', 'robot namespaces are /<robot_prefix><i>')
+    publish_period_s: float = param(1.0, 's, period of /coverage/map and /coverage/stats',
+                                    lo=MIN_TIME_S, hi=MAX_TIME_S)
+    odom_frame: str = param('odom', 'frame the odometry must be in (coincides with map)')
+    max_odom_age_s: float = param(0.5, 's, older odometry is rejected as stale',
+                                  lo=0.0, hi=MAX_TIME_S)
+    map_frame: str = param('map', 'frame of the published coverage map')
 
 
 def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str) -> list:

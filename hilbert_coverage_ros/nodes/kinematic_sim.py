@@ -29,9 +29,11 @@ import math
 import sys
 from typing import Any
 
-from hilbert_coverage_ros.nodes.common import guarded, now_ns, NS_PER_S, world_to_body
+from hilbert_coverage_ros.nodes.common import (
+    guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2, MAX_MAP_COORDINATE_M,
+    MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, INT64_MAX, param
 from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 
@@ -39,36 +41,56 @@ QOS_DEPTH = 10
 _MODEL = KinematicConfig()
 
 
+# 1/s, tracking gains at most: a 10 ms time constant, beyond any legged robot's response.
+MAX_GAIN_PER_S = 100.0
+
+
 @dataclass
 class KinematicSimParams:
     """Parameters of the simulator: start pose, rate, and the kinematic model's settings."""
 
-    start_x_m: float = 1.0  # m, map-frame start position (the orchestrator: a cell centre)
-    start_y_m: float = 1.0  # m
-    start_theta_rad: float = 0.0  # rad
-    rate_hz: float = 50.0  # Hz, model step and odometry rate
-    ground_truth_every: int = 5  # publish ground_truth every this many steps (10 Hz at 50 Hz)
-    odom_frame: str = 'odom'
-    base_frame: str = 'base_link'
-    world_frame: str = 'map'  # frame of ground_truth
-    v_max_mps: float = _MODEL.v_max  # m/s, the robot's own speed limit
-    a_max_mps2: float = _MODEL.a_max  # m/s^2
-    omega_max_radps: float = _MODEL.omega_max  # rad/s
-    alpha_max_radps2: float = _MODEL.alpha_max  # rad/s^2
-    kp_position_per_s: float = _MODEL.kp_position  # 1/s, tracking feedback on position
-    kp_heading_per_s: float = _MODEL.kp_heading  # 1/s, tracking feedback on heading
-    odom_position_noise_m: float = _MODEL.odom_position_noise_m  # m, white-noise std
-    odom_heading_noise_rad: float = _MODEL.odom_heading_noise_rad  # rad, white-noise std
-    odom_scale_drift: float = _MODEL.odom_scale_drift  # 1/sqrt(s), scale-error random walk
-    odom_heading_drift: float = _MODEL.odom_heading_drift  # rad/s/sqrt(s), yaw-bias random walk
-    seed: int = _MODEL.seed  # noise and drift seed
+    start_x_m: float = param(1.0, 'm, map-frame start position x (the orchestrator: a cell '
+                                  'centre)', lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
+    start_y_m: float = param(1.0, 'm, map-frame start position y',
+                             lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
+    start_theta_rad: float = param(0.0, 'rad, map-frame start heading (a turn either way)',
+                                   lo=-2.0 * math.pi, hi=2.0 * math.pi)
+    rate_hz: float = param(50.0, 'Hz, model step and odometry rate', lo=1.0, hi=1000.0)
+    ground_truth_every: int = param(
+        5, 'publish ground_truth every this many steps (10 Hz at 50 Hz)', lo=1, hi=100_000)
+    odom_frame: str = param('odom', 'frame of the odometry (coincides with map at start)')
+    base_frame: str = param('base_link', "child frame of the odometry: the robot's body")
+    world_frame: str = param('map', 'frame of ground_truth')
+    v_max_mps: float = param(_MODEL.v_max, "m/s, the robot's own speed limit",
+                             lo=MIN_LIMIT, hi=MAX_SPEED_MPS)
+    a_max_mps2: float = param(_MODEL.a_max, "m/s^2, the robot's own acceleration limit",
+                              lo=MIN_LIMIT, hi=MAX_ACCELERATION_MPS2)
+    omega_max_radps: float = param(_MODEL.omega_max, "rad/s, the robot's own yaw rate limit",
+                                   lo=MIN_LIMIT, hi=MAX_TURN_RATE_RADPS)
+    alpha_max_radps2: float = param(_MODEL.alpha_max,
+                                    "rad/s^2, the robot's own angular acceleration limit",
+                                    lo=MIN_LIMIT, hi=MAX_ANGULAR_ACCELERATION_RADPS2)
+    kp_position_per_s: float = param(_MODEL.kp_position, '1/s, tracking feedback on position',
+                                     lo=MIN_LIMIT, hi=MAX_GAIN_PER_S)
+    kp_heading_per_s: float = param(_MODEL.kp_heading, '1/s, tracking feedback on heading',
+                                    lo=MIN_LIMIT, hi=MAX_GAIN_PER_S)
+    odom_position_noise_m: float = param(_MODEL.odom_position_noise_m,
+                                         'm, white-noise std of the odometry position',
+                                         lo=0.0, hi=10.0)
+    odom_heading_noise_rad: float = param(_MODEL.odom_heading_noise_rad,
+                                          'rad, white-noise std of the odometry heading',
+                                          lo=0.0, hi=math.pi)
+    odom_scale_drift: float = param(_MODEL.odom_scale_drift,
+                                    '1/sqrt(s), random-walk std of the odometry scale error',
+                                    lo=0.0, hi=1.0)
+    odom_heading_drift: float = param(_MODEL.odom_heading_drift,
+                                      'rad/s/sqrt(s), random-walk std of the yaw-rate bias',
+                                      lo=0.0, hi=1.0)
+    seed: int = param(_MODEL.seed, 'noise and drift seed', lo=0, hi=INT64_MAX)
 
     def __post_init__(self) -> None:
-        """Refuse a rate or start pose the simulator cannot run with."""
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
-            raise ValueError(f'rate_hz must be > 0, got {self.rate_hz}')
-        if self.ground_truth_every < 1:
-            raise ValueError(f'ground_truth_every must be >= 1, got {self.ground_truth_every}')
+        """Refuse values outside their ranges (model_config checks the model's own rules)."""
+        check_ranges(self)
 
     def model_config(self) -> KinematicConfig:
         """Return the kinematic model's configuration (it validates the values)."""

@@ -29,41 +29,45 @@ from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S, Rejected)
+    check_frame, check_fresh, guarded, map_from_params, MapParams, MAX_SPEED_MPS, MAX_TIME_S,
+    MIN_TIME_S, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.planning import CoveragePlanner, locate, make_actor
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import declare_params, INT64_MAX, param
 import numpy as np
 
 QOS_DEPTH = 10
 COVERAGE_TOPIC = '/coverage/map'
 
 
+# Moves per plan at most: 10 000 cells of 2 m take Spot (0.8 m/s) about 7 hours to drive.
+MAX_PLAN_CELLS = 10_000
+
+
 @dataclass
 class PlannerParams(MapParams):
     """Parameters of the planner (the map fields come from MapParams)."""
 
-    # Shipped policy name or path, or 'baseline:<name>' (planning.make_actor). The default is
-    # H-PPO with the curve-direction feature (policies/hppo_dir); 'hppo' is the paper's variant.
-    policy: str = 'hppo_dir'
-    policy_seed: int = 0  # seed of the 'baseline:random' walk
-    horizon_cells: int = 8  # moves per plan
-    stall_steps: int = 3  # policy steps without a new cell before the BFS detour
-    replan_period_s: float = 5.0  # s, re-plan at least this often
-    settle_radius_m: float = 0.2  # m, 'at the cell centre' for end-of-plan and periodic re-plans
-    stop_speed_mps: float = 0.05  # m/s, slower than this counts as stopped (settled)
-    use_shared_coverage: bool = True  # merge /coverage/map into the grid model
-    odom_frame: str = 'odom'  # frame the odometry must be in (coincides with map)
-    map_frame: str = 'map'  # frame of the waypoints and of /coverage/map
-    max_odom_age_s: float = 0.5  # s, older odometry is rejected as stale
-
-    def __post_init__(self) -> None:
-        """Refuse values the planner cannot run with."""
-        for name in ('horizon_cells', 'stall_steps'):
-            if getattr(self, name) < 1:
-                raise ValueError(f'{name} must be >= 1, got {getattr(self, name)}')
-        if not self.replan_period_s > 0.0:
-            raise ValueError(f'replan_period_s must be > 0, got {self.replan_period_s}')
+    policy: str = param(
+        'hppo_dir', "shipped policy name or path, or 'baseline:<name>' (planning.make_actor); "
+        "the default is H-PPO with the curve-direction feature (policies/hppo_dir), 'hppo' the "
+        "paper's variant")
+    policy_seed: int = param(0, "seed of the 'baseline:random' walk", lo=0, hi=INT64_MAX)
+    horizon_cells: int = param(8, 'moves per plan', lo=1, hi=MAX_PLAN_CELLS)
+    stall_steps: int = param(3, 'policy steps without a new cell before the BFS detour',
+                             lo=1, hi=MAX_PLAN_CELLS)
+    replan_period_s: float = param(5.0, 's, re-plan at least this often',
+                                   lo=MIN_TIME_S, hi=MAX_TIME_S)
+    settle_radius_m: float = param(
+        0.2, "m, 'at the cell centre' for end-of-plan and periodic re-plans (at most the "
+        'largest cell side)', lo=0.0, hi=1e3)
+    stop_speed_mps: float = param(0.05, 'm/s, slower than this counts as stopped (settled)',
+                                  lo=0.0, hi=MAX_SPEED_MPS)
+    use_shared_coverage: bool = param(True, 'merge /coverage/map into the grid model')
+    odom_frame: str = param('odom', 'frame the odometry must be in (coincides with map)')
+    map_frame: str = param('map', 'frame of the waypoints and of /coverage/map')
+    max_odom_age_s: float = param(0.5, 's, older odometry is rejected as stale',
+                                  lo=0.0, hi=MAX_TIME_S)
 
 
 class PlannerNode:

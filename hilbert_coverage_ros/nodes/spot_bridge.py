@@ -32,9 +32,10 @@ import sys
 from typing import Any, Optional
 
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, now_ns, NS_PER_S, Rejected)
+    check_frame, check_fresh, guarded, MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT,
+    MIN_TIME_S, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 import numpy as np
@@ -47,34 +48,44 @@ SDKS = ('sim', 'bosdyn')
 class SpotBridgeParams:
     """Parameters of the bridge: frames, safety limits, keep-out zones, keep-alive periods."""
 
-    sdk: str = 'sim'  # 'sim': TopicSpotSdk for kinematic_sim; 'bosdyn': a real Spot
-    # bosdyn: Spot's address; the credentials come from the environment variables
-    # BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD (never from a parameters file).
-    robot_hostname: str = ''
-    trajectory_frame: str = 'map'  # frame the incoming trajectories must be in
-    command_frame: str = 'odom'  # frame of the SE(2) commands sent to Spot ('odom' or 'vision')
-    odom_frame: str = 'odom'  # frame the odometry must be in
-    max_speed_mps: float = 1.0  # m/s, commands faster than this are refused (safety cap)
-    max_turn_rate_radps: float = 1.2  # rad/s, commands turning faster are refused
-    # Keep-out rectangles in the command frame, metres: 'x_min y_min x_max y_max; ...'.
-    keep_out_zones: str = ''
-    keep_out_margin_m: float = 0.3  # m, zones are inflated by footprint plus margin
-    setpoint_timeout_s: float = 2.0  # s after a trajectory's end without a new one: stop
-    odom_timeout_s: float = 0.5  # s without odometry: stop
-    control_period_s: float = 0.1  # s, watchdog check and SDK update
-    time_sync_period_s: float = 5.0  # s
-    lease_keepalive_period_s: float = 1.0  # s
-    estop_keepalive_period_s: float = 0.5  # s
-    status_period_s: float = 1.0  # s
+    sdk: str = param('sim', "'sim': TopicSpotSdk for kinematic_sim; 'bosdyn': a real Spot",
+                     constraints=f'one of {SDKS}')
+    robot_hostname: str = param(
+        '', "bosdyn: Spot's address; the credentials come from the environment variables "
+        'BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD (never from a parameters file)',
+        constraints="required with sdk 'bosdyn'")
+    trajectory_frame: str = param('map', 'frame the incoming trajectories must be in')
+    command_frame: str = param('odom', "frame of the SE(2) commands sent to Spot ('odom' or "
+                                       "'vision')")
+    odom_frame: str = param('odom', 'frame the odometry must be in')
+    max_speed_mps: float = param(1.0, 'm/s, commands faster than this are refused (safety cap)',
+                                 lo=MIN_LIMIT, hi=MAX_SPEED_MPS)
+    max_turn_rate_radps: float = param(1.2, 'rad/s, commands turning faster are refused',
+                                       lo=MIN_LIMIT, hi=MAX_TURN_RATE_RADPS)
+    keep_out_zones: str = param(
+        '', "keep-out rectangles in the command frame, metres: 'x_min y_min x_max y_max; ...'",
+        constraints='each zone 4 numbers with x_min < x_max and y_min < y_max')
+    keep_out_margin_m: float = param(0.3, 'm, zones are inflated by footprint plus margin',
+                                     lo=0.0, hi=100.0)
+    setpoint_timeout_s: float = param(2.0, "s after a trajectory's end without a new one: stop",
+                                      lo=MIN_TIME_S, hi=MAX_TIME_S)
+    odom_timeout_s: float = param(0.5, 's without odometry: stop',
+                                  lo=MIN_TIME_S, hi=MAX_TIME_S)
+    control_period_s: float = param(0.1, 's, watchdog check and SDK update',
+                                    lo=MIN_TIME_S, hi=MAX_TIME_S)
+    time_sync_period_s: float = param(5.0, 's, period of the time-sync refresh',
+                                      lo=MIN_TIME_S, hi=MAX_TIME_S)
+    lease_keepalive_period_s: float = param(1.0, 's, period of the lease keep-alive',
+                                            lo=MIN_TIME_S, hi=MAX_TIME_S)
+    estop_keepalive_period_s: float = param(
+        0.5, "s, period of the E-Stop check-in (keep it under the E-Stop endpoint's timeout)",
+        lo=MIN_TIME_S, hi=MAX_TIME_S)
+    status_period_s: float = param(1.0, 's, period of the status diagnostics',
+                                   lo=MIN_TIME_S, hi=MAX_TIME_S)
 
     def __post_init__(self) -> None:
         """Refuse values the bridge cannot run with (zones are parsed here too)."""
-        for name in ('max_speed_mps', 'max_turn_rate_radps', 'setpoint_timeout_s',
-                     'odom_timeout_s', 'control_period_s', 'time_sync_period_s',
-                     'lease_keepalive_period_s', 'estop_keepalive_period_s', 'status_period_s'):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f'{name} must be > 0, got {value}')
+        check_ranges(self)
         if self.sdk not in SDKS:
             raise ValueError(f'sdk must be one of {SDKS}, got {self.sdk!r}')
         if self.sdk == 'bosdyn' and not self.robot_hostname:

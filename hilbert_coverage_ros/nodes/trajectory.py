@@ -25,9 +25,11 @@ import sys
 from typing import Any
 
 from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.nodes.common import check_frame, check_fresh, guarded, now_ns, Rejected
+from hilbert_coverage_ros.nodes.common import (
+    check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
+    MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, Rejected)
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
 QOS_DEPTH = 10
@@ -37,29 +39,39 @@ QOS_DEPTH = 10
 class TrajectoryParams:
     """Parameters of the trajectory node (the paper's conservative Spot limits by default)."""
 
-    v_max_mps: float = 0.8  # m/s, linear speed limit
-    a_max_mps2: float = 0.5  # m/s^2, linear acceleration limit
-    omega_max_radps: float = 0.9  # rad/s, yaw rate limit
-    alpha_max_radps2: float = trajectory.DEFAULT_ALPHA_MAX  # rad/s^2, turns in place
-    sample_period_s: float = 0.02  # s, setpoint spacing in time
-    method: str = 'toppra'  # speed profile: 'toppra' or 'forward_backward' (the paper's pass)
-    corner: str = 'stop'  # 'stop' (turn in place at corners) or 'fillet' (quarter arcs)
-    fillet_radius_m: float = 0.5  # m, arc radius with corner 'fillet' (<= half a cell)
-    # deg, > 0: each turn in place as rest-to-rest turns of at most this (corner 'stop'; the
-    # paper's hardware: 30); 0: one continuous turn
-    heading_step_deg: float = 0.0
-    # m, > 0: each segment as rest-to-rest steps of at most this (corner 'stop'; the paper's
-    # primitive: 0.25); 0: one continuous motion
-    linear_step_m: float = 0.0
-    frame_id: str = 'map'  # frame the waypoints must be in; the setpoints keep it
-    max_waypoints_age_s: float = 1.0  # s, older waypoints are rejected as stale
+    v_max_mps: float = param(0.8, 'm/s, linear speed limit', lo=MIN_LIMIT, hi=MAX_SPEED_MPS)
+    a_max_mps2: float = param(0.5, 'm/s^2, linear acceleration limit',
+                              lo=MIN_LIMIT, hi=MAX_ACCELERATION_MPS2)
+    omega_max_radps: float = param(0.9, 'rad/s, yaw rate limit',
+                                   lo=MIN_LIMIT, hi=MAX_TURN_RATE_RADPS)
+    alpha_max_radps2: float = param(trajectory.DEFAULT_ALPHA_MAX,
+                                    'rad/s^2, angular acceleration of turns in place',
+                                    lo=MIN_LIMIT, hi=MAX_ANGULAR_ACCELERATION_RADPS2)
+    sample_period_s: float = param(
+        0.02, 's, setpoint spacing in time (Spot interpolates between setpoints; a second '
+        'apart is already coarse)', lo=MIN_TIME_S, hi=1.0)
+    method: str = param('toppra', "speed profile: 'toppra' or 'forward_backward' (the paper's "
+                                  'pass)', constraints=f'one of {trajectory.METHODS}')
+    corner: str = param('stop', "'stop' (turn in place at corners) or 'fillet' (quarter arcs)",
+                        constraints=f'one of {trajectory.CORNERS}')
+    fillet_radius_m: float = param(
+        0.5, "m, arc radius with corner 'fillet' (<= half a cell)", lo=0.0, hi=500.0,
+        constraints="> 0 with corner 'fillet'; at most half the shortest segment")
+    heading_step_deg: float = param(
+        0.0, 'deg, > 0: each turn in place as rest-to-rest turns of at most this (corner '
+        "'stop'; the paper's hardware: 30); 0: one continuous turn (a turn in place is at most "
+        '180 degrees)', lo=0.0, hi=180.0, constraints="> 0 needs corner 'stop'")
+    linear_step_m: float = param(
+        0.0, "m, > 0: each segment as rest-to-rest steps of at most this (corner 'stop'; the "
+        "paper's primitive: 0.25); 0: one continuous motion", lo=0.0, hi=1e3,
+        constraints="> 0 needs corner 'stop'")
+    frame_id: str = param('map', 'frame the waypoints must be in; the setpoints keep it')
+    max_waypoints_age_s: float = param(1.0, 's, older waypoints are rejected as stale',
+                                       lo=0.0, hi=MAX_TIME_S)
 
     def __post_init__(self) -> None:
         """Refuse limits time_parameterize would refuse, at start-up rather than per message."""
-        for name in ('heading_step_deg', 'linear_step_m'):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f'{name} must be >= 0 (0: continuous), got {value!r}')
+        check_ranges(self)
         self.parameterize([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
 
     def parameterize(self, points: Any) -> trajectory.Se2Trajectory:

@@ -30,7 +30,8 @@ import traceback
 from typing import Any, NamedTuple, Optional
 
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.runtime.params import (
+    load_ros2_params_yaml, ParameterValueRefused, range_refusal, ros_type_code)
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 _TOKEN = r'[A-Za-z_][A-Za-z0-9_]*'
@@ -366,6 +367,7 @@ class SimNode:
             self._overrides.update(load_ros2_params_yaml(path, fqn))
         self._overrides.update(dict(parameter_overrides or {}))
         self._parameters: dict[str, SimParameter] = {}
+        self._descriptors: dict[str, Any] = {}  # rcl_interfaces/msg/ParameterDescriptor
         logger_name = '.'.join([t for t in self._namespace.split('/') if t] + [self._name])
         self._logger = SimLogger(logger_name, self.executor)
         self._clock = SimClock(self.executor)
@@ -425,10 +427,18 @@ class SimNode:
 
     def declare_parameter(self, name: str, value: Any = None, descriptor: Any = None,
                           ignore_override: bool = False) -> SimParameter:
-        """Declare a parameter with a default; an override of another ROS type is a ValueError."""
+        """
+        Declare a parameter with a default and a descriptor, as rclpy does.
+
+        An override of another ROS type is a ValueError; a value (override or default) outside
+        the descriptor's integer_range or floating_point_range is refused as rclpy refuses it
+        (params.range_refusal), with a ParameterValueRefused (a ValueError). The descriptor is
+        kept, its name and type set from the declaration, for describe_parameter.
+        """
         if name in self._parameters:
             raise ValueError(f'parameter {name!r} of {self.get_fully_qualified_name()} '
                              'is already declared')
+        default = value
         declared_type = ros_parameter_type(name, value)
         if not ignore_override and name in self._overrides:
             override = self._overrides[name]
@@ -442,9 +452,26 @@ class SimNode:
                     f'{override!r} ({override_type}) does not match the declared type '
                     f'{declared_type}')
             value = override
+        if descriptor is None:
+            descriptor = msgs.make('rcl_interfaces/msg/ParameterDescriptor',
+                                   dynamic_typing=declared_type == 'not_set')
+        descriptor.name = name
+        # As rclpy: the type is the default's, or with dynamic typing the value's.
+        descriptor.type = ros_type_code(value if descriptor.dynamic_typing else default)
+        reason = range_refusal(name, value, descriptor)
+        if reason is not None:
+            raise ParameterValueRefused(name, value, reason)
         parameter = SimParameter(name, value)
         self._parameters[name] = parameter
+        self._descriptors[name] = descriptor
         return parameter
+
+    def describe_parameter(self, name: str) -> Any:
+        """Return a declared parameter's rcl_interfaces/msg/ParameterDescriptor, as rclpy does."""
+        if name not in self._descriptors:
+            raise ValueError(f'parameter {name!r} of {self.get_fully_qualified_name()} '
+                             'is not declared')
+        return self._descriptors[name]
 
     def has_parameter(self, name: str) -> bool:
         """Return whether a parameter is declared."""
