@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import sys
 from typing import Any
 
-from hilbert_coverage_ros.nodes.common import guarded, now_ns
+from hilbert_coverage_ros.nodes.common import guarded, MIN_TIME_S, now_ns
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.bag_writer import BagWriter, STORAGE
-from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.runtime.qos import spec_of
 from hilbert_coverage_ros.runtime.ros import endpoint_qos, run_node, steady_clock
 
@@ -39,20 +39,17 @@ from hilbert_coverage_ros.runtime.ros import endpoint_qos, run_node, steady_cloc
 class BagRecorderParams:
     """Parameters of the recorder."""
 
-    output: str = ''  # bag directory to create (must not exist)
-    storage: str = 'mcap'  # 'mcap' (Jazzy's default) or 'sqlite3'
-    topics: str = ''  # topic names separated by spaces; '' records every topic (like -a)
-    discovery_period_s: float = 0.1  # s on a steady clock, how often new topics are looked for
+    output: str = param('', 'bag directory to create (must not exist); required')
+    storage: str = param('mcap', "bag storage: 'mcap' (Jazzy's default) or 'sqlite3'")
+    topics: str = param('', "topic names separated by spaces; '' records every topic (-a)")
+    discovery_period_s: float = param(
+        0.1, 's on a steady clock, how often new topics are looked for', lo=MIN_TIME_S, hi=60.0)
 
     def __post_init__(self) -> None:
         """Refuse values the recorder cannot run with."""
-        if not self.output:
-            raise ValueError('output: the bag directory to create is required')
+        check_ranges(self)
         if self.storage not in STORAGE:
             raise ValueError(f'storage must be one of {sorted(STORAGE)}, got {self.storage!r}')
-        if not 0.0 < self.discovery_period_s <= 60.0:
-            raise ValueError(f'discovery_period_s must be in (0, 60], got '
-                             f'{self.discovery_period_s}')
 
 
 def is_hidden(topic: str) -> bool:
@@ -67,6 +64,8 @@ class BagRecorderNode:
         """Declare parameters, open the bag and start discovering topics."""
         self.node = node
         self.params = p = declare_params(node, BagRecorderParams)
+        if not p.output:
+            raise ValueError('output: the bag directory to create is required')
         self.wanted = frozenset(p.topics.split()) or None
         self.bag = BagWriter(p.output, p.storage)
         self.skipped: set = set()
