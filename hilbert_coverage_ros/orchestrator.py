@@ -542,7 +542,8 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
     Run the swarm as one rclpy process per node over DDS on a sim clock; return as run_sim.
 
     Returns (SwarmResult, SwarmObserver, RunOutcome). The JSON gains `runtime`, `exit_code`,
-    `outcome`, `startup_s`, `clock_rate` and `processes` ({name: {pid, exit, cpu_s}}).
+    `outcome`, `startup_s`, `clock_rate`, `orchestrator_cpu_s` and `processes` ({name: {pid,
+    exit, cpu_s}}).
     """
     from hilbert_coverage_ros.runtime import launch
     from hilbert_coverage_ros.runtime.ros import RosSession, StopRequest
@@ -555,6 +556,7 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = None
+    cpu_start = time.process_time()
     with tempfile.TemporaryDirectory(prefix='swarm_') as tmp, StopRequest() as stop:
         plan = process_plan(config, write_overlay(sections, Path(tmp) / 'overlay.yaml'), verbose)
         if config.bag is not None:
@@ -586,7 +588,7 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
     result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra={
         'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
         'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
-        'processes': processes})
+        'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2), 'processes': processes})
     return result, observer, outcome
 
 
