@@ -54,6 +54,7 @@
     odom_frame: 'odom'
     max_speed_mps: 1.0            # safety caps above the trajectory limits
     max_turn_rate_radps: 1.2
+    max_start_offset_m: 0.5       # m, refuse trajectories that start farther from the robot
     keep_out_zones: ''            # 'x_min y_min x_max y_max; ...' in metres
     keep_out_margin_m: 0.3
     setpoint_timeout_s: 2.0

@@ -16,8 +16,9 @@
 
 from hilbert_coverage_ros import trajectory
 from hilbert_coverage_ros.nodes import spot_bridge as node_module
-from hilbert_coverage_ros.nodes.spot_bridge import parse_keep_out_zones, SpotBridgeNode
+from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
 from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo
 from node_harness import NodeGraph, raising
 import numpy as np
@@ -45,6 +46,13 @@ class Graph(NodeGraph):
         return traj, msgs.multi_dof_joint_trajectory(
             traj.t, traj.x, traj.y, traj.theta, traj.vx, traj.vy, traj.omega,
             self.executor.now_ns, frame_id=frame_id)
+
+    def setpoints(self, t, x, y, reference_ns=None):
+        """Build a message of raw SE(2) poses, heading 0, not time-parameterised."""
+        zeros = np.zeros(len(t))
+        return msgs.multi_dof_joint_trajectory(
+            t, x, y, zeros, zeros, zeros, zeros,
+            self.executor.now_ns if reference_ns is None else reference_ns)
 
     def send(self, msg, seconds=0.05):
         self.trajectory.publish(msg)
@@ -147,10 +155,46 @@ def test_bad_trajectories_are_rejected_and_never_reach_the_robot():
     assert graph.warned('no setpoints', "frame_id 'odom'", 'non-finite', 'exceeds v_max', 'stale')
 
 
+def test_a_trajectory_that_does_not_start_at_the_robot_is_refused_whatever_its_length():
+    graph = Graph()  # odometry at (1, 1)
+    graph.executor.spin_for(0.1)
+    graph.send(graph.setpoints([0.0], [5.0], [1.0]))  # one point, 4 m away
+    graph.send(graph.plan([[3.0, 1.0], [5.0, 1.0]])[1])  # a plan starting 2 m away
+    # Due 1.5 s ago: the setpoint due now lies 1.2 m along, although points[0] is at the robot.
+    graph.send(graph.setpoints([0.0, 6.0], [1.0, 5.8], [1.0, 1.0],
+                               reference_ns=graph.executor.now_ns - 1_500_000_000))
+    assert graph.commands == []
+    assert graph.warned('starts 4.00 m from the robot', 'starts 2.00 m', 'starts 1.20 m')
+    assert 'max_start_offset_m 0.5' in graph.warnings()[0]
+    graph.send(graph.setpoints([0.0], [1.3], [1.0]))  # within the 0.5 m tolerance
+    graph.send(graph.plan([[1.2, 1.2], [3.0, 1.0]])[1])
+    assert len(graph.commands) == 2
+    graph.executor.spin_for(1.0)
+    assert graph.statuses()['spot_bridge/last_command']['values']['start_offset_drops'] == '3'
+
+
+def test_the_approach_to_the_first_setpoint_is_gated_for_zones_and_speed():
+    graph = Graph(keep_out_zones='1.2 0.0 1.3 2.0', keep_out_margin_m=0.0)
+    graph.executor.spin_for(0.1)
+    # The setpoints all lie east of the thin zone, the robot west of it.
+    graph.send(graph.plan([[1.4, 1.0], [3.0, 1.0]])[1])
+    assert graph.commands == [] and 'approach' in graph.warnings()[-1]
+    assert 'keep-out zone' in graph.warnings()[-1]
+    graph = Graph(max_start_offset_m=0.5)
+    graph.executor.spin_for(0.1)
+    # 0.45 m to cover in 0.1 s (4.5 m/s) before points[0] is due, the cap is 1 m/s.
+    graph.send(graph.setpoints([0.1], [1.45], [1.0]))
+    assert graph.commands == [] and 'on the approach' in graph.warnings()[-1]
+    graph.send(graph.setpoints([1.0], [1.45], [1.0]))  # 0.45 m/s
+    assert len(graph.commands) == 1
+
+
 def test_no_odometry_yet_holds_the_robot():
     graph = Graph()
     graph.odom_timer.cancel()
     graph.send(graph.plan([[1.0, 1.0], [3.0, 1.0]])[1])
+    assert graph.commands == [] and 'no odometry received' in graph.warnings()[-1]
+    graph.send(graph.setpoints([0.0], [1.0], [1.0]))  # one point, but where is the robot?
     assert graph.commands == [] and 'no odometry received' in graph.warnings()[-1]
 
 

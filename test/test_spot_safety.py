@@ -129,3 +129,41 @@ def test_gate_command_drops_commands_entering_a_zone():
     assert err.value.index == 1
     clear = _poses([0, 4], [0, 1], [3, 3], [0, 0])
     assert safety.gate_command(clear, 'odom', [SQUARE], v_max=1.0, omega_max=1.0).shape == (2, 4)
+
+
+def test_gate_command_covers_the_approach_from_the_robot():
+    plan = _poses([0, 2], [1.0, 1.0], [3.0, 1.0], [0, 0])  # from (1, 3) to (1, 1), 1 m/s
+
+    def gate(points, start, offset=0.5, zones=()):
+        return safety.gate_command(points, 'odom', list(zones), v_max=1.0, omega_max=1.0,
+                                   start=start, max_start_offset_m=offset)
+
+    assert gate(plan, (0.0, 1.3, 3.0)).shape == (2, 4)
+    with pytest.raises(safety.StartOffsetError, match='starts 2.00 m') as err:
+        gate(plan[:1], (0.0, 3.0, 3.0))  # one point is no excuse
+    assert err.value.offset_m == pytest.approx(2.0)
+    # A late command is compared with the setpoint due now: 1 s in, (1, 2).
+    assert gate(plan, (1.0, 1.0, 2.2)).shape == (2, 4)
+    with pytest.raises(safety.StartOffsetError, match='starts 1.00 m'):
+        gate(plan, (1.0, 1.0, 3.0))
+    # Due 0.2 s from now, 0.4 m away: 2 m/s on the approach.
+    with pytest.raises(ValueError, match='on the approach'):
+        gate(plan, (-0.2, 1.4, 3.0))
+    assert gate(plan, (-0.5, 1.4, 3.0)).shape == (2, 4)
+    # The approach crosses the square; the plan itself does not touch it.
+    beside = _poses([0, 2], [4.1, 4.1], [3.0, 1.0], [0, 0])
+    with pytest.raises(safety.KeepOutViolation, match='approach') as hit:
+        gate(beside, (0.0, 1.9, 3.0), offset=3.0, zones=[SQUARE])
+    assert hit.value.index == 0
+    with pytest.raises(ValueError, match='finite'):
+        gate(plan, (0.0, np.nan, 3.0))
+    # Without a start (no robot pose to compare with) only the setpoints are checked.
+    assert safety.gate_command(plan, 'odom', [], v_max=1.0, omega_max=1.0).shape == (2, 4)
+
+
+def test_keep_out_zone_parameter_format():
+    zones = safety.parse_keep_out_zones('4 0 5 2', safety.KEEP_OUT_MARGIN_M)
+    assert [z.name for z in zones] == ['keep_out_0']
+    assert zones[0].contains([[3.8, 1.0]])[0] and not zones[0].contains([[3.6, 1.0]])[0]
+    with pytest.raises(ValueError, match=r'keep_out_zones\[0\]'):
+        safety.parse_keep_out_zones('a b c d', 0.0)

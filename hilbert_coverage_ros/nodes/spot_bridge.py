@@ -20,9 +20,11 @@ stub adapter that publishes each command on `sdk/se2_trajectory` for the kinemat
 trajectory without points is a stop) and reads the robot state from `odom`; `sdk: 'bosdyn'`
 drives a real Spot through spot.bosdyn_sdk (the optional bosdyn-client extra). Trajectories
 arrive in `map`; they are commanded in `odom`, the two frames coinciding (REP 105 with an
-identity map -> odom transform). Time sync, lease and E-Stop keep-alives run on timers; `status`
-reports them with the watchdog, the keep-out zones and the last command as
-diagnostic_msgs/DiagnosticArray.
+identity map -> odom transform). A trajectory must start where the odometry says the robot is
+(within `max_start_offset_m`): one that does not is refused rather than given an approach,
+because an approach the bridge invents is a motion no planner checked. Time sync, lease and
+E-Stop keep-alives run on timers; `status` reports them with the watchdog, the keep-out zones
+and the last command as diagnostic_msgs/DiagnosticArray.
 """
 
 from dataclasses import dataclass
@@ -56,9 +58,14 @@ class SpotBridgeParams:
     odom_frame: str = 'odom'  # frame the odometry must be in
     max_speed_mps: float = 1.0  # m/s, commands faster than this are refused (safety cap)
     max_turn_rate_radps: float = 1.2  # rad/s, commands turning faster are refused
+    # m, a trajectory whose first setpoint (the one due now, if it is late) lies farther than
+    # this from the odometry pose is refused: the robot would lunge at it. 0.5 m holds a settled
+    # robot (settle radius 0.2 m) plus odometry noise, and the kinematic model's position gain
+    # (2 /s) turns it into at most 1 m/s of catch-up, the speed cap.
+    max_start_offset_m: float = 0.5
     # Keep-out rectangles in the command frame, metres: 'x_min y_min x_max y_max; ...'.
     keep_out_zones: str = ''
-    keep_out_margin_m: float = 0.3  # m, zones are inflated by footprint plus margin
+    keep_out_margin_m: float = safety.KEEP_OUT_MARGIN_M  # m, zones: footprint plus margin
     setpoint_timeout_s: float = 2.0  # s after a trajectory's end without a new one: stop
     odom_timeout_s: float = 0.5  # s without odometry: stop
     control_period_s: float = 0.1  # s, watchdog check and SDK update
@@ -69,7 +76,8 @@ class SpotBridgeParams:
 
     def __post_init__(self) -> None:
         """Refuse values the bridge cannot run with (zones are parsed here too)."""
-        for name in ('max_speed_mps', 'max_turn_rate_radps', 'setpoint_timeout_s',
+        for name in ('max_speed_mps', 'max_turn_rate_radps', 'max_start_offset_m',
+                     'setpoint_timeout_s',
                      'odom_timeout_s', 'control_period_s', 'time_sync_period_s',
                      'lease_keepalive_period_s', 'estop_keepalive_period_s', 'status_period_s'):
             value = getattr(self, name)
@@ -79,33 +87,21 @@ class SpotBridgeParams:
             raise ValueError(f'sdk must be one of {SDKS}, got {self.sdk!r}')
         if self.sdk == 'bosdyn' and not self.robot_hostname:
             raise ValueError("robot_hostname is required with sdk 'bosdyn'")
-        parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
-
-
-def parse_keep_out_zones(text: str, margin_m: float) -> list:
-    """Return the KeepOutZones of 'x_min y_min x_max y_max; ...' (metres); ValueError if bad."""
-    zones = []
-    for k, chunk in enumerate(c for c in text.split(';') if c.strip()):
-        try:
-            values = [float(v) for v in chunk.split()]
-        except ValueError:
-            raise ValueError(f'keep_out_zones[{k}]: {chunk.strip()!r} is not 4 numbers') from None
-        if len(values) != 4:
-            raise ValueError(f'keep_out_zones[{k}]: {chunk.strip()!r} is not 4 numbers')
-        zones.append(safety.KeepOutZone.rectangle(*values, margin=margin_m,
-                                                  name=f'keep_out_{k}'))
-    return zones
+        safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
 
 def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason: Optional[str],
-                    zones: list, params: SpotBridgeParams) -> np.ndarray:
+                    zones: list, params: SpotBridgeParams,
+                    pose: Optional[msgs.Odom2D] = None) -> np.ndarray:
     """
     Return the (M, 4) timed poses of a trajectory the robot may execute, else raise ValueError.
 
-    Refused: another frame than `trajectory_frame`, no setpoints, a reference time more than
-    `setpoint_timeout_s` off the clock, a robot the watchdog holds for stale odometry, speed or
-    turn rate above the caps (safety.gate_command), a path into a keep-out zone
-    (safety.KeepOutViolation).
+    `pose` is the robot's latest odometry. Refused: another frame than `trajectory_frame`, no
+    setpoints, a reference time more than `setpoint_timeout_s` off the clock, a robot the
+    watchdog holds for stale odometry, no odometry yet, a first setpoint more than
+    `max_start_offset_m` from the robot (safety.StartOffsetError), speed or turn rate above the
+    caps, a path into a keep-out zone (safety.KeepOutViolation); the speed cap and the zones
+    cover the approach from the robot to the first setpoint too (safety.gate_command).
     """
     check_frame('trajectory', setpoints.frame_id, params.trajectory_frame)
     if not len(setpoints.t):
@@ -114,10 +110,14 @@ def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason:
                 params.setpoint_timeout_s)
     if watchdog_reason is not None and not watchdog_reason.startswith('setpoints'):
         raise Rejected(f'trajectory: the watchdog holds the robot: {watchdog_reason}')
+    if pose is None:
+        raise Rejected('trajectory: no odometry received yet, the robot could be anywhere')
     return safety.gate_command(
         np.column_stack([setpoints.t, setpoints.x, setpoints.y, setpoints.theta]),
         params.command_frame, zones, v_max=params.max_speed_mps,
-        omega_max=params.max_turn_rate_radps)
+        omega_max=params.max_turn_rate_radps,
+        start=(now_s - setpoints.reference_ns / NS_PER_S, pose.x, pose.y),
+        max_start_offset_m=params.max_start_offset_m)
 
 
 class TopicSpotSdk:
@@ -231,7 +231,8 @@ class SpotBridgeNode:
         """Declare parameters, take the lease, create topics and keep-alive timers."""
         self.node = node
         self.params = p = declare_params(node, SpotBridgeParams)
-        self.zones = parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
+        self.zones = safety.parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
+        self.pose: Optional[msgs.Odom2D] = None  # latest accepted odometry
         self.watchdog = safety.Watchdog(p.setpoint_timeout_s, p.odom_timeout_s)
         command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
                                             QOS_DEPTH)
@@ -257,7 +258,7 @@ class SpotBridgeNode:
         self.stopped_for: Optional[str] = None  # watchdog reason of the stop in force
         self.last_command = 'none'
         self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
-                       'stops_sent': 0}
+                       'start_offset_drops': 0, 'stops_sent': 0}
 
     def now_s(self) -> float:
         """Return the node clock in seconds."""
@@ -269,10 +270,12 @@ class SpotBridgeNode:
         now = self.now_s()
         try:
             setpoints = msgs.se2_from_trajectory(msg)
-            poses = gate_trajectory(setpoints, now, self.watchdog.reason(now), self.zones, p)
+            poses = gate_trajectory(setpoints, now, self.watchdog.reason(now), self.zones, p,
+                                    self.pose)
         except ValueError as exc:
             self.counts['commands_dropped'] += 1
             self.counts['keep_out_drops'] += isinstance(exc, safety.KeepOutViolation)
+            self.counts['start_offset_drops'] += isinstance(exc, safety.StartOffsetError)
             self.last_command = f'dropped: {exc}'
             raise
         result = self.sdk.send_se2_trajectory(poses, setpoints.reference_ns / NS_PER_S,
@@ -293,6 +296,7 @@ class SpotBridgeNode:
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh('odom', state.stamp_ns, now_ns(self.node), p.odom_timeout_s)
         self.watchdog.feed_odometry(self.now_s())
+        self.pose = state
         if isinstance(self.sdk, TopicSpotSdk):  # a real Spot reports its own state
             self.sdk.observe_odometry(state)
 

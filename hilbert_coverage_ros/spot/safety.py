@@ -15,7 +15,8 @@
 """
 Bridge safety logic (paper, Sec. V): keep-out zones, a stale-input watchdog, trajectory checks.
 
-Pure functions and small classes; the spot_bridge node and the kinematic model call them.
+Pure functions and small classes; the spot_bridge node, the kinematic model (the robot side in
+simulation) and the bosdyn adapter call them.
 """
 
 from collections.abc import Sequence
@@ -25,6 +26,9 @@ import math
 from hilbert_coverage_ros.spot.sdk import FRAMES
 from hilbert_coverage_ros.trajectory import wrap_angle
 import numpy as np
+
+# m, default inflation of a keep-out zone: the base's half-width (footprint) plus a margin.
+KEEP_OUT_MARGIN_M = 0.3
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,25 @@ class KeepOutZone:
         dist = _segment_distance(a[:, None, :], b[:, None, :], p[None], q[None]).min(axis=1)
         out[near] = inside | (dist <= self.margin + 1e-12)
         return out
+
+
+def parse_keep_out_zones(text: str, margin_m: float) -> list:
+    """
+    Return the KeepOutZones of 'x_min y_min x_max y_max; ...' (metres); ValueError if bad.
+
+    The parameter format of every node that guards zones (spot_bridge, kinematic_sim), so that
+    one string describes the same rectangles to both.
+    """
+    zones = []
+    for k, chunk in enumerate(c for c in text.split(';') if c.strip()):
+        try:
+            values = [float(v) for v in chunk.split()]
+        except ValueError:
+            raise ValueError(f'keep_out_zones[{k}]: {chunk.strip()!r} is not 4 numbers') from None
+        if len(values) != 4:
+            raise ValueError(f'keep_out_zones[{k}]: {chunk.strip()!r} is not 4 numbers')
+        zones.append(KeepOutZone.rectangle(*values, margin=margin_m, name=f'keep_out_{k}'))
+    return zones
 
 
 def _inside_polygon(pts: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -207,15 +230,75 @@ def validate_se2_trajectory(points, frame: str, *, v_max: float, omega_max: floa
     return arr
 
 
+class StartOffsetError(ValueError):
+    """A command that does not start where the robot is (``offset_m`` away from it)."""
+
+    def __init__(self, offset_m: float, message: str) -> None:
+        """Keep the offset with the message."""
+        super().__init__(message)
+        self.offset_m = offset_m
+
+
+def entry_point(arr: np.ndarray, t: float) -> np.ndarray:
+    """
+    Return the (x, y) of timed poses (M, 4) the robot is asked to be at from time ``t`` on.
+
+    That is points[0] when it is due at or after ``t``, else the position interpolated at ``t``
+    (a late command: the robot tracks the setpoint due now), the last point once all are due.
+    """
+    if t <= arr[0, 0]:
+        return arr[0, 1:3].copy()
+    return np.array([np.interp(t, arr[:, 0], arr[:, 1]), np.interp(t, arr[:, 0], arr[:, 2])])
+
+
+def check_approach(arr: np.ndarray, start, zones: Sequence[KeepOutZone], *, v_max: float,
+                   max_start_offset_m: float = math.inf, tolerance: float = 0.02) -> None:
+    """
+    Check the approach from where the robot is to where a command asks it to be.
+
+    ``start`` is the robot when the command arrives, (t, x, y): t in seconds since the
+    command's reference time (negative before it), x, y in the command frame. The approach is
+    the segment from (x, y) to the entry point (`entry_point` at t). Raises StartOffsetError
+    when it is longer than ``max_start_offset_m``, KeepOutViolation (index 0) when it touches a
+    zone, and ValueError when points[0] is due later than t and covering the approach by then
+    takes more than ``v_max`` (by more than ``tolerance``). A command due now, or late, names
+    no time for the approach: the robot closes that gap as tracking error, which the offset
+    bound limits.
+    """
+    t, x, y = (float(v) for v in start)
+    if not np.isfinite([t, x, y]).all():
+        raise ValueError(f'start: the robot (t, x, y) must be finite, got {(t, x, y)}')
+    entry = entry_point(arr, t)
+    offset = float(np.hypot(entry[0] - x, entry[1] - y))
+    if offset > max_start_offset_m:
+        raise StartOffsetError(
+            offset, f'trajectory starts {offset:.2f} m from the robot at ({x:.2f}, {y:.2f}), '
+                    f'more than max_start_offset_m {max_start_offset_m} m')
+    if keep_out_violation(np.array([[x, y], entry]), zones) is not None:
+        raise KeepOutViolation(0, f'the approach from the robot at ({x:.2f}, {y:.2f}) to '
+                                  f'({entry[0]:.2f}, {entry[1]:.2f}) enters a keep-out zone')
+    lead = arr[0, 0] - t
+    if lead > 0 and offset / lead > v_max * (1 + tolerance):
+        raise ValueError(f'speed {offset / lead:.3f} m/s on the approach to points[0] (due in '
+                         f'{lead:.2f} s, {offset:.2f} m away) exceeds v_max {v_max} m/s')
+
+
 def gate_command(points, frame: str, zones: Sequence[KeepOutZone], *, v_max: float,
-                 omega_max: float, allowed_frames: Sequence[str] = FRAMES) -> np.ndarray:
+                 omega_max: float, allowed_frames: Sequence[str] = FRAMES, start=None,
+                 max_start_offset_m: float = math.inf) -> np.ndarray:
     """
     Validate a trajectory command and drop it when it enters a keep-out zone.
 
-    Returns the checked (M, 4) array; raises ValueError (KeepOutViolation for zones).
+    With ``start`` (the robot's (t, x, y), see `check_approach`) the approach from the robot
+    to the trajectory counts too: its length is bounded by ``max_start_offset_m``, and the
+    keep-out test and the speed cap cover it. Returns the checked (M, 4) array (the approach is
+    checked, not added); raises ValueError (KeepOutViolation for zones, StartOffsetError for a
+    command that starts away from the robot).
     """
     arr = validate_se2_trajectory(points, frame, v_max=v_max, omega_max=omega_max,
                                   allowed_frames=allowed_frames)
+    if start is not None:
+        check_approach(arr, start, zones, v_max=v_max, max_start_offset_m=max_start_offset_m)
     index = keep_out_violation(arr, zones)
     if index is not None:
         raise KeepOutViolation(index, f'trajectory enters a keep-out zone at points[{index}] '
