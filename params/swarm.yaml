@@ -86,6 +86,8 @@
     odom_scale_drift: 0.0001       # about 0.25 % scale error after 10 min
     odom_heading_drift: 0.000002   # about 0.01 rad heading error after 10 min
     seed: 0
+    keep_out_zones: ''            # the robot's own no-go rectangles: give it the bridge's
+    keep_out_margin_m: 0.3
 
 /coverage_monitor:
   ros__parameters:

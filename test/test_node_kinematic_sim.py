@@ -107,6 +107,20 @@ def test_bad_commands_are_refused_with_a_warning_and_the_robot_stays():
     assert np.allclose(graph.pose(graph.truth[-1]), [1.0, 3.0])
 
 
+def test_the_robot_guards_its_own_keep_out_zones():
+    graph = Graph(keep_out_zones='3.0 2.0 4.0 4.0; 20 20 21 21', keep_out_margin_m=0.2)
+    zone = graph.under_test.spot.zones[0]
+    assert len(graph.under_test.spot.zones) == 2 and zone.margin == 0.2
+    graph.send([[1.0, 3.0], [7.0, 3.0]])  # straight through the first zone
+    one_point = msgs.multi_dof_joint_trajectory([0.0], [7.0], [3.0], [0.0], [0.0], [0.0], [0.0],
+                                                graph.executor.now_ns, frame_id='odom')
+    graph.command.publish(one_point)  # a lunge across it
+    graph.executor.spin_for(6.0)
+    assert graph.warned('keep-out zone', 'keep-out zone')
+    truth = np.array([graph.pose(m) for m in graph.truth])
+    assert not zone.contains(truth).any() and np.allclose(truth[-1], [1.0, 3.0])
+
+
 def test_a_failing_step_is_logged_and_the_simulator_keeps_running(monkeypatch):
     graph = Graph()
     monkeypatch.setattr(graph.under_test.spot, 'step', raising(RuntimeError('integrator')))
@@ -130,6 +144,10 @@ def test_bad_parameters_fail_at_start_up():
         Graph(ground_truth_every=0)
     with pytest.raises(ValueError, match='v_max'):
         Graph(v_max_mps=-1.0)
+    with pytest.raises(ValueError, match=r'keep_out_zones\[0\]'):
+        Graph(keep_out_zones='1 2 3')
+    with pytest.raises(ValueError, match='lies in keep-out zone keep_out_0'):
+        Graph(keep_out_zones='0 2 2 4')  # the robot starts at (1, 3)
 
 
 def test_main_runs_the_node_under_rclpy(run_main):

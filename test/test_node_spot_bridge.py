@@ -16,8 +16,11 @@
 
 from hilbert_coverage_ros import trajectory
 from hilbert_coverage_ros.nodes import spot_bridge as node_module
+from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
 from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo
 from node_harness import NodeGraph, raising
@@ -187,6 +190,59 @@ def test_the_approach_to_the_first_setpoint_is_gated_for_zones_and_speed():
     assert graph.commands == [] and 'on the approach' in graph.warnings()[-1]
     graph.send(graph.setpoints([1.0], [1.45], [1.0]))  # 0.45 m/s
     assert len(graph.commands) == 1
+
+
+class RobotGraph(NodeGraph):
+    """A bridge driving the simulated robot (kinematic_sim, at (1, 1)); the probe plays plans."""
+
+    def __init__(self, bridge=None, robot=None):
+        super().__init__(SpotBridgeNode, 'spot_bridge', '/robot_0', start_time_ns=5_000_000_000,
+                         overrides=bridge or {})
+        self.sim_node = SimNode('kinematic_sim', '/robot_0', self.executor,
+                                parameter_overrides={'start_x_m': 1.0, 'start_y_m': 1.0,
+                                                     **(robot or {})})
+        self.sim = KinematicSimNode(self.sim_node)
+        self.trajectory = self.publisher(msgs.MultiDOFJointTrajectory, 'trajectory')
+        self.truth = self.record(msgs.Odometry, 'ground_truth')
+
+    def drive(self, t, x, y, seconds):
+        """Send raw setpoints (heading 0) due now; return the ground truth (x, y, speed) after."""
+        zeros = np.zeros(len(t))
+        self.trajectory.publish(msgs.multi_dof_joint_trajectory(
+            t, x, y, zeros, zeros, zeros, zeros, self.executor.now_ns))
+        start = len(self.truth)
+        self.executor.spin_for(seconds)
+        poses = [msgs.odometry_to_pose(m) for m in self.truth[start:]]
+        return np.array([[p.x, p.y, np.hypot(p.vx, p.vy)] for p in poses])
+
+
+ZONE = '4.0 0.0 5.0 2.0'
+
+
+def test_the_robot_never_lunges_at_a_far_setpoint_nor_crosses_a_zone_to_reach_it():
+    # Before: a one-point trajectory 8 m away passed every check (no segment to test), the
+    # robot drove at its own 1.6 m/s through the zone on the way, and stood at the target.
+    graph = RobotGraph(bridge={'keep_out_zones': ZONE}, robot={'keep_out_zones': ZONE})
+    graph.executor.spin_for(0.5)
+    truth = graph.drive([0.0], [9.0], [1.0], seconds=10.0)
+    assert 'starts 8.00 m from the robot' in graph.warnings()[-1]
+    assert np.allclose(truth[:, :2], [1.0, 1.0], atol=0.01) and truth[:, 2].max() < 0.01
+    # Within the tolerance the catch-up stays under the bridge's 1 m/s cap.
+    truth = graph.drive([0.0], [1.5], [1.0], seconds=4.0)
+    assert np.allclose(truth[-1, :2], [1.5, 1.0], atol=0.02)
+    assert truth[:, 2].max() <= 1.0
+
+
+def test_the_simulated_robot_guards_its_zones_when_the_bridge_does_not():
+    # A bridge without zones and with any start offset allowed: the robot side still refuses.
+    graph = RobotGraph(bridge={'max_start_offset_m': 100.0, 'max_speed_mps': 2.0},
+                       robot={'keep_out_zones': ZONE})
+    graph.executor.spin_for(0.5)
+    truth = graph.drive([0.0], [9.0], [1.0], seconds=10.0)
+    assert graph.sim_node.get_logger().lines('WARN')[-1].endswith('enters a keep-out zone')
+    zone = safety.parse_keep_out_zones(ZONE, safety.KEEP_OUT_MARGIN_M)[0]
+    assert not zone.contains(truth[:, :2]).any()
+    assert np.allclose(truth[:, :2], [1.0, 1.0], atol=0.01)
 
 
 def test_no_odometry_yet_holds_the_robot():

@@ -120,6 +120,44 @@ def test_keep_out_zone_stops_the_base_before_entry():
     assert np.hypot(state.vx, state.vy) < 1e-9
 
 
+def test_holds_still_until_the_first_setpoint_is_due_then_tracks():
+    spot = _ready(start=(1.0, 1.0, 0.0))
+    # One setpoint 0.4 m away, due 2 s from now: before, the base set off at once.
+    target = np.array([[0.0, 1.4, 1.0, 0.0]])
+    assert spot.send_se2_trajectory(target, spot.now + 2.0, 'odom').accepted
+    truth, _ = _run(spot, 1.98)
+    assert np.allclose(truth[:, :2], [1.0, 1.0])
+    truth, _ = _run(spot, 3.0)
+    assert np.linalg.norm(truth[-1, :2] - [1.4, 1.0]) < 0.01
+    # Before their time a moving base brakes to rest and waits (here for a plan starting 4 s on).
+    _, tr = _plan()
+    spot = _ready(start=(1.0, 1.0, tr.theta[0]))
+    assert spot.send_se2_trajectory(tr.timed_poses(), spot.now, 'odom').accepted
+    _run(spot, 3.0)
+    assert spot.send_se2_trajectory(tr.timed_poses(), spot.now + 4.0, 'odom').accepted
+    _run(spot, 3.0)
+    assert np.hypot(*spot.ground_truth_velocity()[:2]) < 1e-9
+
+
+def test_refuses_a_command_whose_approach_crosses_a_zone_and_never_enters_it():
+    zone = KeepOutZone.rectangle(4.0, 0.0, 5.0, 2.0, margin=0.3)
+    spot = _ready(zones=[zone], start=(1.0, 1.0, 0.0))
+    # A single setpoint beyond the zone: before, accepted (one point has no segment to test);
+    # the base set off at 1.6 m/s and only the guard stopped it at the boundary.
+    result = spot.send_se2_trajectory(np.array([[0.0, 9.0, 1.0, 0.0]]), spot.now, 'odom')
+    assert not result.accepted and 'approach' in result.message
+    truth, _ = _run(spot, 6.0)
+    assert np.allclose(truth[:, :2], [1.0, 1.0])
+    # Whatever slips through (here the zone appears after the command), the base stops at the
+    # boundary: its ground truth never enters.
+    spot.set_keep_out_zones([])
+    assert spot.send_se2_trajectory(np.array([[0.0, 9.0, 1.0, 0.0]]), spot.now, 'odom').accepted
+    spot.set_keep_out_zones([zone])
+    truth, _ = _run(spot, 10.0)
+    assert not zone.contains(truth[:, :2]).any() and truth[:, 0].max() > 3.0
+    assert spot.robot_state().safety_stop
+
+
 def test_refuses_without_lease_or_after_estop_timeout():
     points, tr = _plan()
     spot = KinematicSpot(KinematicConfig(estop_timeout_s=0.5), start_pose=(1.0, 1.0, 0.0))

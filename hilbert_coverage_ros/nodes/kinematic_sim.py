@@ -21,7 +21,9 @@ child 'base_link', twist in the child frame, with the model's drift and noise) a
 `ground_truth` (the true pose, frame 'map') every `ground_truth_every` steps. For the 2-D
 coverage simulation the `odom` frame coincides with `map` at start (REP 105 with an identity
 map -> odom transform), so the start pose parameters are map-frame metres and drift is the only
-difference between the two.
+difference between the two. The keep-out zones (`keep_out_zones`, the bridge's format) are the
+robot's own no-go regions in `map`: the model refuses commands into them and stops at their
+boundary (spot.kinematic), so a bridge fault alone cannot put the robot inside one.
 """
 
 from dataclasses import dataclass
@@ -32,6 +34,7 @@ from typing import Any
 from hilbert_coverage_ros.nodes.common import guarded, now_ns, NS_PER_S, world_to_body
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import declare_params
+from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 
@@ -62,13 +65,26 @@ class KinematicSimParams:
     odom_scale_drift: float = _MODEL.odom_scale_drift  # 1/sqrt(s), scale-error random walk
     odom_heading_drift: float = _MODEL.odom_heading_drift  # rad/s/sqrt(s), yaw-bias random walk
     seed: int = _MODEL.seed  # noise and drift seed
+    # The robot's own keep-out rectangles in the world frame, metres, in the bridge's format
+    # 'x_min y_min x_max y_max; ...' (give both nodes the same string).
+    keep_out_zones: str = ''
+    keep_out_margin_m: float = safety.KEEP_OUT_MARGIN_M  # m, zones: footprint plus margin
 
     def __post_init__(self) -> None:
-        """Refuse a rate or start pose the simulator cannot run with."""
+        """Refuse a rate, start pose or keep-out zones the simulator cannot run with."""
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
             raise ValueError(f'rate_hz must be > 0, got {self.rate_hz}')
         if self.ground_truth_every < 1:
             raise ValueError(f'ground_truth_every must be >= 1, got {self.ground_truth_every}')
+        start = np.array([[self.start_x_m, self.start_y_m]])
+        for zone in self.zones():
+            if zone.contains(start)[0]:
+                raise ValueError(f'start_x_m, start_y_m: ({self.start_x_m}, {self.start_y_m}) '
+                                 f'lies in keep-out zone {zone.name}')
+
+    def zones(self) -> list:
+        """Parse `keep_out_zones` into the robot's KeepOutZones (ValueError if malformed)."""
+        return safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
     def model_config(self) -> KinematicConfig:
         """Return the kinematic model's configuration (it validates the values)."""
@@ -88,7 +104,7 @@ class KinematicSimNode:
         """Declare parameters, place the robot, hold its lease and start stepping."""
         self.node = node
         self.params = p = declare_params(node, KinematicSimParams)
-        self.spot = KinematicSpot(p.model_config(),
+        self.spot = KinematicSpot(p.model_config(), p.zones(),
                                   start_pose=(p.start_x_m, p.start_y_m, p.start_theta_rad))
         self.spot.now = now_ns(node) / NS_PER_S  # the model's clock is the node clock
         # The robot side of the stub SDK: the bridge's commands arrive here already leased.

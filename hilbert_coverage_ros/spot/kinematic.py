@@ -16,9 +16,10 @@
 The kinematic model of Spot behind the SDK stub: an SE(2) holonomic base that implements SpotSdk.
 
 It tracks timed SE(2) trajectories with feed-forward plus proportional feedback under speed,
-acceleration and turn-rate limits, integrates odometry with drift and noise (seeded), and stops
-in front of keep-out zones. The caller drives it with ``step(dt)`` (50 Hz by default): no wall
-clock, no threads.
+acceleration and turn-rate limits (holding still until a trajectory's first setpoint is due),
+integrates odometry with drift and noise (seeded), and refuses commands into keep-out zones and
+stops in front of them, as Spot's own no-go regions do. The caller drives it with ``step(dt)``
+(50 Hz by default): no wall clock, no threads.
 """
 
 from collections.abc import Sequence
@@ -71,9 +72,14 @@ class KinematicSpot:
 
     Ground truth and odometry start equal at ``start_pose`` (the odom/vision frame origin is the
     world origin). Trajectories are tracked in the odometry estimate, so drift shows up as
-    ground-truth error. Keep-out zones are in the world: a command whose poses enter one is
-    refused, and every step brakes (at ``a_max``) when the stopping distance ahead touches a
-    zone and never moves into one.
+    ground-truth error. A trajectory whose first setpoint is due later holds the base still
+    until then (it does not chase points[0] early), then tracks it.
+
+    Keep-out zones are in the world; the model guards them itself, so that no fault upstream can
+    put the base inside one: a command whose poses, or the approach from the base to them,
+    enter one is refused; and every step brakes (at ``a_max``) when the stopping distance ahead
+    touches a zone (a safety stop: the trajectory is dropped) and never moves into one, so the
+    base stops at the zone's boundary whatever it is asked to do.
     """
 
     def __init__(self, config: KinematicConfig = KinematicConfig(),
@@ -146,8 +152,11 @@ class KinematicSpot:
         refusal = self._refusal()
         if refusal is None:
             try:
-                arr = safety.gate_command(points, frame, self.zones, v_max=self.config.v_max,
-                                          omega_max=self.config.omega_max, allowed_frames=FRAMES)
+                # The approach starts from the odometry pose: commands live in that frame.
+                arr = safety.gate_command(
+                    points, frame, self.zones, v_max=self.config.v_max,
+                    omega_max=self.config.omega_max, allowed_frames=FRAMES,
+                    start=(self.now - float(reference_time_s), self._odom[0], self._odom[1]))
             except ValueError as err:
                 refusal = str(err)
         if refusal is not None:
@@ -235,10 +244,10 @@ class KinematicSpot:
             return np.zeros(3)
         times, poses = self._traj
         t = self.robot_time(self.now)
+        if t < times[0]:
+            return np.zeros(3)  # not due yet: hold still (the limits brake a moving base)
         if t >= times[-1]:
             desired, feed_forward = poses[-1], np.zeros(3)
-        elif t <= times[0]:
-            desired, feed_forward = poses[0], np.zeros(3)
         else:
             k = int(np.searchsorted(times, t, side='right')) - 1
             span = times[k + 1] - times[k]
