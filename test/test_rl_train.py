@@ -93,6 +93,28 @@ def test_bad_settings_exit_2(tmp_path, capsys):
         main(['--algo', 'sac', '--name', 'x'])
 
 
+@pytest.mark.parametrize('extra, flag', [
+    (['--steps', '0'], '--steps'), (['--steps', '-5'], '--steps'),
+    (['--threads', '0'], '--threads'), (['--threads', '100000'], '--threads'),
+    (['--eval-interval', '0'], '--eval-interval'), (['--eval-episodes', '0'], '--eval-episodes'),
+    (['--final-eval-episodes', '0'], '--final-eval-episodes'), (['--agents', '0'], '--agents'),
+    (['--grid', '0'], '--grid'), (['--envs', '0'], '--envs'),
+    (['--small-envs', '-1'], '--small-envs'), (['--map-pool', '-1'], '--map-pool'),
+    (['--seed', '-1'], '--seed'), (['--seed', str(2 ** 70)], '--seed'),
+    (['--shaping-alpha', 'nan'], '--shaping-alpha'),
+    (['--name', '../escape'], '--name'), (['--name', 'a/b'], '--name'),
+    (['--name', '..'], '--name'), (['--name', ''], '--name'), (['--name', 'x\0y'], '--name'),
+    (['--name', 'hppo.v2'], '--name'),  # would write (and overwrite) hppo.*
+])
+def test_bad_arguments_are_one_line_and_exit_2_before_anything_is_written(
+        tmp_path, capsys, extra, flag):
+    argv = ['--algo', 'ppo', '--steps', '256', '--name', 'x', *extra]
+    assert run(tmp_path, *argv) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and err.startswith('rl.train: error: ' + flag)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_trained_policy_evaluates_greedy_and_eps_greedy(tmp_path, capsys):
     from hilbert_coverage_ros.rl import evaluate
     assert run(tmp_path, '--algo', 'ppo', '--steps', '256', '--name', 'e') == 0

@@ -32,7 +32,10 @@ import argparse
 import csv
 from dataclasses import asdict
 import json
+import math
+import os
 from pathlib import Path
+import re
 import shlex
 import sys
 import time
@@ -58,6 +61,15 @@ SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
 # 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
 GAMMA = 0.9
 GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
+SEED_MAX = 2 ** 32 - 1  # seeds are 32-bit (torch.manual_seed overflows past 2**64)
+# A policy name is one plain file name inside --out-dir: no separator, no '..', and no '.'
+# either, since the files are <name>.json / <name>.safetensors by suffix (a name 'hppo.v2'
+# would write, and overwrite, hppo.*).
+POLICY_NAME = re.compile(r'[A-Za-z0-9_][A-Za-z0-9_+-]*')
+# Integer arguments: (flag, lowest value); the upper bounds are SEED_MAX and the CPU count.
+COUNT_ARGS = (('--agents', 1), ('--grid', 1), ('--steps', 1), ('--seed', 0), ('--envs', 1),
+              ('--small-envs', 0), ('--map-pool', 0), ('--eval-interval', 1),
+              ('--eval-episodes', 1), ('--final-eval-episodes', 1), ('--threads', 1))
 
 # Where these trainings differ from, or fill gaps in, the paper's Sec. VI (stored in each JSON).
 PAPER_DEVIATIONS = (
@@ -118,6 +130,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--no-progress', action='store_true', help='no tqdm bar')
     p.add_argument('--no-tensorboard', action='store_true', help='CSV logs only')
     return p
+
+
+def check_args(args) -> None:
+    """Refuse arguments a training cannot run with, before anything is written (ValueError)."""
+    for flag, lowest in COUNT_ARGS:
+        value = getattr(args, flag[2:].replace('-', '_'))
+        if value < lowest:
+            raise ValueError(f'{flag} must be >= {lowest}, got {value}')
+    if args.seed > SEED_MAX:
+        raise ValueError(f'--seed must be <= {SEED_MAX}, got {args.seed}')
+    cpus = os.cpu_count() or 1
+    if args.threads > cpus:
+        raise ValueError(f'--threads must be <= {cpus} (the CPUs here), got {args.threads}')
+    if not math.isfinite(args.shaping_alpha):
+        raise ValueError(f'--shaping-alpha must be finite, got {args.shaping_alpha}')
+    if not POLICY_NAME.fullmatch(args.name):
+        raise ValueError("--name must be a plain file name of letters, digits, '_', '+' and '-' "
+                         f"(no '/', '.', '..'; not empty), got {args.name!r}")
 
 
 def variant(args) -> dict:
@@ -239,6 +269,7 @@ class Logger:
 
 def train(args) -> dict:
     """Run one training; return the policy metadata written."""
+    check_args(args)
     v = variant(args)
     algo_cfg = algorithm_config(args, v)
     cfg = env_config(args, v, algo_cfg.gamma)
@@ -344,6 +375,10 @@ def main(argv: Optional[list] = None) -> int:
         metadata = train(args)
     except (ValueError, OSError) as err:
         print(f'rl.train: error: {err}', file=sys.stderr)
+        return 2
+    except MemoryError:
+        print('rl.train: error: out of memory (--grid, --envs, --small-envs or --map-pool too '
+              'large?)', file=sys.stderr)
         return 2
     print(json.dumps({'policy': str(Path(args.out_dir) / args.name),
                       'evaluation': metadata['evaluation']}))
