@@ -31,6 +31,30 @@ ACTION_NAMES = ('N', 'S', 'E', 'W', 'stay')
 ACTION_DELTAS = np.array([[0, 1], [0, -1], [1, 0], [-1, 0], [0, 0]], dtype=np.int64)  # (dx, dy)
 STAY = 4
 
+# Cell geometry whose cell indices stay exact integers for any position a map may hold: at
+# most MAX_COORDINATE_M / MIN_RESOLUTION_M = 1e12 cells from the origin, far inside int64.
+MIN_RESOLUTION_M = 1e-4  # m, the smallest cell side (0.1 mm)
+MAX_RESOLUTION_M = 1e4  # m, the largest cell side (10 km)
+MAX_COORDINATE_M = 1e8  # m, the largest |x| or |y| of a map-frame position (UTM: < 1e7)
+_MAX_CELL_INDEX = 2.0 ** 62  # |cell| point_to_cell saturates at: outside any map
+
+
+def check_resolution(value, name: str = 'resolution') -> float:
+    """Return a cell side as float if it lies in [MIN_RESOLUTION_M, MAX_RESOLUTION_M]."""
+    side = float(value)
+    if not MIN_RESOLUTION_M <= side <= MAX_RESOLUTION_M:  # NaN fails too
+        raise ValueError(f'{name} must be a cell side in [{MIN_RESOLUTION_M:g}, '
+                         f'{MAX_RESOLUTION_M:g}] m, got {value!r}')
+    return side
+
+
+def check_coordinate(value, name: str) -> float:
+    """Return a map-frame coordinate as float if |value| <= MAX_COORDINATE_M."""
+    coordinate = float(value)
+    if not abs(coordinate) <= MAX_COORDINATE_M:  # NaN fails too
+        raise ValueError(f'{name} must lie within +-{MAX_COORDINATE_M:g} m, got {value!r}')
+    return coordinate
+
 
 @dataclass(frozen=True)
 class GridMap:
@@ -40,6 +64,14 @@ class GridMap:
     reward_mask: np.ndarray  # bool [row, col]; reward-zone cells (a subset of free cells)
     resolution: float = 1.0  # m, side of one cell
     origin: tuple = (0.0, 0.0)  # m, map-frame (x, y) of the outer corner of cell (0, 0)
+
+    def __post_init__(self) -> None:
+        """Refuse a cell geometry whose cell indices would overflow (see check_resolution)."""
+        check_resolution(self.resolution)
+        if len(self.origin) != 2:
+            raise ValueError(f'origin must be (x, y), got {self.origin!r}')
+        for axis, value in zip('xy', self.origin, strict=True):
+            check_coordinate(value, f'origin {axis}')
 
     @property
     def height(self) -> int:
@@ -59,9 +91,18 @@ def cell_to_point(cells: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> np
 
 
 def point_to_cell(points: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> np.ndarray:
-    """Integer cells (N, 2) (x, y) that contain map-frame points given as (N, 2) metres."""
+    """
+    Integer cells (N, 2) (x, y) that contain map-frame points given as (N, 2) metres.
+
+    A point too far away for an int64 cell index gets one 2**62 cells out (outside any map);
+    a non-finite point, in no cell, is a ValueError.
+    """
     points = np.asarray(points, dtype=np.float64)
-    return np.floor((points - np.asarray(origin, np.float64)) / float(resolution)).astype(np.int64)
+    if not np.isfinite(points).all():
+        raise ValueError(f'points must be finite, got {points[~np.isfinite(points)][0]!r}')
+    with np.errstate(over='ignore'):  # an overflow to inf saturates like any far point
+        cells = np.floor((points - np.asarray(origin, np.float64)) / float(resolution))
+    return np.clip(cells, -_MAX_CELL_INDEX, _MAX_CELL_INDEX).astype(np.int64)
 
 
 # Map-file conventions (nav2 map_server, trinary mode).
@@ -100,6 +141,8 @@ def generate_map(width: int, height: int, obstacle_density: float = 0.1,
     """
     _check_size(width, height)
     width, height = int(width), int(height)
+    resolution = check_resolution(resolution)
+    origin = (check_coordinate(origin[0], 'origin x'), check_coordinate(origin[1], 'origin y'))
     density = float(obstacle_density)
     if not 0.0 <= density < 1.0:
         raise ValueError(f'obstacle_density must be in [0, 1), got {obstacle_density!r}')
@@ -299,12 +342,15 @@ def load_map(yaml_path) -> GridMap:
     for key in ('image', 'resolution', 'origin'):
         if key not in meta:
             raise ValueError(f'{yaml_path}: missing key {key!r}')
-    resolution = float(meta['resolution'])
-    if not resolution > 0:
-        raise ValueError(f'{yaml_path}: resolution must be > 0, got {meta["resolution"]!r}')
-    origin = list(meta['origin'])
-    if len(origin) not in (2, 3):
-        raise ValueError(f'{yaml_path}: origin must be [x, y, yaw], got {meta["origin"]!r}')
+    try:
+        resolution = check_resolution(meta['resolution'], f'{yaml_path}: resolution')
+        origin = list(meta['origin'])
+        if len(origin) not in (2, 3):
+            raise ValueError(f'{yaml_path}: origin must be [x, y, yaw], got {meta["origin"]!r}')
+        for axis, value in zip('xy', origin, strict=False):
+            check_coordinate(value, f'{yaml_path}: origin {axis}')
+    except TypeError as exc:  # a list where a number belongs, a number where a list does
+        raise ValueError(f'{yaml_path}: resolution and origin must be numbers, {exc}') from None
     if len(origin) == 3 and abs(float(origin[2])) > 1e-9:
         raise ValueError(f'{yaml_path}: origin yaw must be 0, got {origin[2]!r}')
     mode = str(meta.get('mode', 'trinary'))

@@ -75,6 +75,11 @@ def test_generation_hits_the_density_and_is_seeded():
     ({'height': -3}, 'height'),
     ({'reward_zones': 99}, 'reward_zones'),
     ({'reward_zones': -1}, 'reward_zones'),
+    ({'resolution': 1e-300}, 'resolution'),
+    ({'resolution': 0.0}, 'resolution'),
+    ({'resolution': float('inf')}, 'resolution'),
+    ({'origin': (1e308, 0.0)}, 'origin x'),
+    ({'origin': (0.0, float('nan'))}, 'origin y'),
 ])
 def test_bad_generation_arguments_raise(kwargs, field):
     args = {'width': 8, 'height': 8, 'obstacle_density': 0.1, 'reward_zones': 2}
@@ -177,3 +182,28 @@ def test_cell_point_round_trip():
     points = grid.cell_to_point(cells, 0.5, (1.0, -2.0))
     assert np.allclose(points[1], (1.0 + 3.5 * 0.5, -2.0 + 7.5 * 0.5))
     assert (grid.point_to_cell(points, 0.5, (1.0, -2.0)) == cells).all()
+
+
+def test_a_cell_geometry_that_would_overflow_the_cell_index_is_refused(tmp_path):
+    free = np.ones((2, 2), dtype=bool)
+    with pytest.raises(ValueError, match='resolution must be a cell side'):
+        GridMap(free_mask=free, reward_mask=free, resolution=1e-300)
+    path = write_ascii_map(tmp_path, [[254]])
+    path.write_text(path.read_text().replace('resolution: 0.1', 'resolution: 1e-300'))
+    with pytest.raises(ValueError, match=r'm\.yaml: resolution must be a cell side'):
+        grid.load_map(path)
+    path.write_text(path.read_text().replace('resolution: 1e-300', 'resolution: [1]'))
+    with pytest.raises(ValueError, match='resolution'):
+        grid.load_map(path)
+    path.write_text(path.read_text().replace('resolution: [1]', 'resolution: 0.1')
+                    .replace('[0.0, 0.0, 0.0]', '[1.0e+308, 0.0, 0.0]'))
+    with pytest.raises(ValueError, match='origin x'):
+        grid.load_map(path)
+
+
+def test_far_points_lie_in_far_cells_and_non_finite_ones_in_none():
+    with np.errstate(all='raise'):  # before: 'invalid value encountered in cast', garbage out
+        cells = grid.point_to_cell(np.array([[1e308, -1e308], [3.0, 1.0]]), 1e-4)
+    assert cells[0].tolist() == [2 ** 62, -2 ** 62] and cells[1].tolist() == [30000, 10000]
+    with pytest.raises(ValueError, match='finite'):
+        grid.point_to_cell(np.array([[np.nan, 0.0]]), 1.0)

@@ -102,6 +102,22 @@ def test_bad_odometry_is_rejected_and_not_counted():
     assert graph.swarm_values()['unique_cells'] == '0'
 
 
+def test_absurd_odometry_and_cell_sizes_are_refused_at_the_boundary():
+    graph = Graph()
+    with np.errstate(all='raise'):  # before: a silent cast of 1e308 to a garbage cell
+        graph.at(0, 1e308, 1.0)
+        graph.at(1, 0.0, -1e308)
+    warnings = graph.warnings()
+    assert len(warnings) == 2 and graph.log('ERROR') == []
+    assert warnings[0].startswith('/robot_0/odom: rejected') and 'position' in warnings[0]
+    assert warnings[1].startswith('/robot_1/odom: rejected')
+    graph.at(0, 0.0, 1.0)  # the next good message counts
+    graph.executor.spin_for(0.5)
+    assert graph.swarm_values()['unique_cells'] == '1'
+    with pytest.raises(ValueError, match='map_cell_size_m'):
+        Graph(map_cell_size_m=1e-300)
+
+
 def test_a_failing_callback_is_logged_and_the_monitor_keeps_running(monkeypatch):
     graph = Graph()
     monkeypatch.setattr(graph.under_test.tracker, 'observe', raising(RuntimeError('boom')))

@@ -160,6 +160,26 @@ def test_bad_messages_are_rejected_and_never_reach_the_robot(monkeypatch):
     assert len(graph.plans) == 1
 
 
+def test_absurd_odometry_and_cell_sizes_are_refused_at_the_boundary(monkeypatch, tmp_path):
+    graph = Graph(monkeypatch)
+    for x, y in ((1e308, 1.0), (1.0, -1e308), (2e8, 1.0)):
+        graph.at(x, y)  # before: OverflowError logged as an error on every message
+    assert graph.log('ERROR') == [] and graph.plans == []
+    assert graph.warned(*['odom: rejected: odom: position'] * 3)
+    assert 'beyond +-1e+08 m' in graph.warnings()[0]
+    graph.at_cell(0, 0)  # the next good message is planned as usual
+    assert len(graph.plans) == 1
+    with pytest.raises(ValueError, match='map_cell_size_m'):
+        Graph(monkeypatch, map_cell_size_m=1e-300)
+    with pytest.raises(ValueError, match='map_origin_y_m'):
+        Graph(monkeypatch, map_origin_y_m=1e300)
+    grid.save_map(grid.generate_map(4, 3, 0.0, 0), tmp_path / 'm.yaml')
+    (tmp_path / 'm.yaml').write_text((tmp_path / 'm.yaml').read_text().replace(
+        'resolution: 1.0', 'resolution: 1.0e-300'))
+    with pytest.raises(ValueError, match='resolution'):
+        Graph(monkeypatch, map_yaml=str(tmp_path / 'm.yaml'))
+
+
 def test_a_failing_policy_is_logged_and_the_node_keeps_running(monkeypatch):
     graph = Graph(monkeypatch)
     planner = graph.under_test.planner

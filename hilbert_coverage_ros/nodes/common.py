@@ -49,6 +49,19 @@ def check_fresh(what: str, stamp_ns: int, now: int, max_age_s: float) -> None:
         raise Rejected(f'{what}: stamped {-age_s:.3f} s in the future (max_age_s {max_age_s})')
 
 
+def check_position(what: str, x: float, y: float) -> None:
+    """
+    Reject a pose farther than grid.MAX_COORDINATE_M from its frame's origin.
+
+    No map cell lies there (the cell index would overflow): such odometry is a fault, dropped
+    with one warning, not a number to compute with.
+    """
+    limit = grid.MAX_COORDINATE_M
+    if not (abs(x) <= limit and abs(y) <= limit):
+        raise Rejected(f'{what}: position ({x:.6g}, {y:.6g}) m lies beyond +-{limit:g} m of the '
+                       f'frame origin')
+
+
 def guarded(node: Any, name: str, callback: Callable[..., None]) -> Callable[..., None]:
     """
     Wrap a subscription or timer callback so that it never takes the node down.
@@ -84,9 +97,12 @@ class MapParams:
 
 
 def map_from_params(params: MapParams) -> grid.GridMap:
-    """Load the map YAML the parameters name, or generate the map they describe."""
+    """Load the map YAML the parameters name, or generate the map they describe (ValueError)."""
     if params.map_yaml:
         return grid.load_map(params.map_yaml)
+    grid.check_resolution(params.map_cell_size_m, 'map_cell_size_m')
+    grid.check_coordinate(params.map_origin_x_m, 'map_origin_x_m')
+    grid.check_coordinate(params.map_origin_y_m, 'map_origin_y_m')
     return grid.generate_map(
         params.map_width_cells, params.map_height_cells,
         obstacle_density=params.map_obstacle_density, reward_zones=params.map_reward_zones,

@@ -27,7 +27,8 @@ from typing import Any
 from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import CoverageStats, CoverageTracker
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S)
+    check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, now_ns,
+    NS_PER_S)
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import declare_params
 import numpy as np
@@ -107,6 +108,7 @@ class CoverageMonitorNode:
         check_frame(f'/{self.robot_names[robot]}/odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh(f'/{self.robot_names[robot]}/odom', state.stamp_ns, now_ns(self.node),
                     p.max_odom_age_s)
+        check_position(f'/{self.robot_names[robot]}/odom', state.x, state.y)
         cell = grid.point_to_cell(np.array([[state.x, state.y]]), self.map.resolution,
                                   self.map.origin)[0]
         self.tracker.observe(robot, cell, state.stamp_ns / NS_PER_S)

@@ -29,7 +29,8 @@ from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, map_from_params, MapParams, now_ns, NS_PER_S, Rejected)
+    check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, now_ns,
+    NS_PER_S, Rejected)
 from hilbert_coverage_ros.planning import CoveragePlanner, locate, make_actor
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import declare_params
@@ -96,6 +97,7 @@ class PlannerNode:
         now = now_ns(self.node)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh('odom', state.stamp_ns, now, p.max_odom_age_s)
+        check_position('odom', state.x, state.y)
         cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
                                self.map, p.settle_radius_m, p.stop_speed_mps)
         self.planner.observe_cell(cell, settled)
