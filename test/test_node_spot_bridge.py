@@ -115,6 +115,18 @@ def test_stale_odometry_stops_the_robot():
     assert 'watchdog holds the robot' in graph.warnings()[-1]
 
 
+def test_absurd_odometry_counts_as_none_and_stops_the_robot():
+    graph = Graph(odom_timeout_s=0.3)
+    graph.executor.spin_for(0.1)
+    graph.send(graph.plan([[1.0, 1.0], [9.0, 1.0]])[1])
+    graph.odom_timer.cancel()
+    graph.odom_timer = graph.probe.create_timer(0.02, lambda: graph.odom.publish(
+        msgs.odometry(1e308, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)))
+    graph.executor.spin_for(0.6)
+    assert len(graph.stops()) == 1 and graph.log('ERROR') == []
+    assert any('odom: rejected: odom: position' in w for w in graph.warnings())
+
+
 def test_stale_setpoints_stop_the_robot_after_the_trajectory_ends():
     graph = Graph(setpoint_timeout_s=0.5)
     graph.executor.spin_for(0.1)

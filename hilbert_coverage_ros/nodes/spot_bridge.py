@@ -34,7 +34,7 @@ import sys
 from typing import Any, Optional
 
 from hilbert_coverage_ros.nodes.common import (
-    check_frame, check_fresh, guarded, now_ns, NS_PER_S, Rejected)
+    check_frame, check_fresh, check_position, guarded, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import declare_params
 from hilbert_coverage_ros.spot import safety
@@ -295,6 +295,7 @@ class SpotBridgeNode:
         state = msgs.odometry_to_pose(msg)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh('odom', state.stamp_ns, now_ns(self.node), p.odom_timeout_s)
+        check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
         self.watchdog.feed_odometry(self.now_s())
         self.pose = state
         if isinstance(self.sdk, TopicSpotSdk):  # a real Spot reports its own state
