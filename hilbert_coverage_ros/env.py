@@ -833,8 +833,12 @@ class CoverageEnv(ParallelEnv):
 
     Observation space: Box(0, 1, (width,), float32) per agent; action space Discrete(5). All
     agents end together (terminated when the map is covered, truncated at the horizon). The
-    map is generated from ``config.map_seed``, or is `grid_map` when given (its size then
-    overrides the config's). ``render()`` returns an RGB array.
+    maps are the config's pool (``config.map_pool`` maps generated from ``config.map_seed``,
+    one when 0), or `grid_map` when given (its size then overrides the config's). ``render()``
+    returns an RGB array.
+
+    Episodes follow Gymnasium's seeding (see `reset`): the seed draws the map from the pool
+    and, with ``config.start == 'random'``, the start cells.
     """
 
     metadata = {'render_modes': ['rgb_array'], 'name': 'hilbert_coverage_v0',
@@ -868,10 +872,18 @@ class CoverageEnv(ParallelEnv):
         return self._act_space
 
     def reset(self, seed: Optional[int] = None, options: Optional[dict] = None) -> tuple:
-        """Start an episode; `seed` reseeds random starts (a same seed, a same episode)."""
+        """
+        Start an episode; with `seed`, restart the env's RNG from it first (Gymnasium's rule).
+
+        The RNG draws the episode: which pool map it plays (seeded resets draw it; unseeded ones
+        take the next map of the pool, cyclically) and, with ``start='random'``, the start
+        cells. So the same seed gives the same episode, a different seed draws another one,
+        and reset() without a seed continues from the RNG's state. A config that leaves
+        nothing to draw (one map, Hilbert starts) has a single episode, whatever the seed.
+        """
         if seed is not None:
             self.core.rng = np.random.default_rng(seed)
-            self.core.episodes[:] = 0
+            self.core.episodes[:] = self.core.rng.integers(len(self.core.pool))
         obs = self.core.reset()[0]
         self.agents = list(self.possible_agents)
         return ({a: obs[i] for i, a in enumerate(self.agents)},

@@ -22,7 +22,7 @@ from hilbert_coverage_ros.env import (build_observation, CHANNELS, CoverageCore,
 from hilbert_coverage_ros.grid import GridMap
 from hypothesis import given, settings, strategies as st
 import numpy as np
-from pettingzoo.test import parallel_api_test
+from pettingzoo.test import parallel_api_test, parallel_seed_test
 import pytest
 
 N, S, E, W, STAY = 0, 1, 2, 3, 4
@@ -213,6 +213,30 @@ def test_same_seed_same_episode_through_the_wrapper():
             trace.append(np.concatenate([obs['agent_1'], [rew['agent_2']]]))
         runs.append(np.concatenate(trace))
     assert (runs[0] == runs[1]).all()
+
+
+def episode(env, seed=None):
+    """Return what identifies an episode: the map's free cells and the start cells."""
+    env.reset(seed=seed)
+    return env.core.free_masks()[0].tobytes(), env.core.positions()[0].tobytes()
+
+
+def test_reset_seeds_the_episode_as_gymnasium_does():
+    # A pool of maps with Hilbert starts: before, every seed replayed pool map 0.
+    pooled = CoverageEnv(EnvConfig(width=6, height=6, num_agents=2, map_pool=6))
+    runs = {seed: episode(pooled, seed) for seed in range(6)}
+    assert len({maps for maps, _ in runs.values()}) > 1
+    assert all(episode(pooled, seed) == runs[seed] for seed in range(6))
+    assert episode(CoverageEnv(pooled.config), 3) == runs[3]  # a fresh env alike
+    # Random starts on one map: the seed draws the starts.
+    scattered = CoverageEnv(EnvConfig(width=6, height=6, num_agents=2, start='random'))
+    starts = {episode(scattered, seed)[1] for seed in range(6)}
+    assert len(starts) > 1
+    # Without a seed the RNG carries on: the same continuation after the same seed.
+    for env in (pooled, scattered):
+        after = [episode(env, 5), episode(env), episode(env)]
+        assert after[1] != after[0] and [episode(env, 5), episode(env), episode(env)] == after
+    parallel_seed_test(lambda: CoverageEnv(pooled.config.replace(start='random')), 30)
 
 
 def test_following_the_curve_covers_the_map():
