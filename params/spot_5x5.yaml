@@ -54,6 +54,7 @@
     odom_frame: 'odom'
     max_speed_mps: 1.0            # safety caps above the trajectory limits
     max_turn_rate_radps: 1.2
+    max_start_offset_m: 0.5       # m, refuse trajectories that start farther from the robot
     keep_out_zones: ''            # 'x_min y_min x_max y_max; ...' in metres
     keep_out_margin_m: 0.3
     setpoint_timeout_s: 2.0
@@ -85,6 +86,8 @@
     odom_scale_drift: 0.0001       # about 0.25 % scale error after 10 min
     odom_heading_drift: 0.000002   # about 0.01 rad heading error after 10 min
     seed: 0
+    keep_out_zones: ''            # the robot's own no-go rectangles: give it the bridge's
+    keep_out_margin_m: 0.3
 
 /coverage_monitor:
   ros__parameters:

@@ -21,7 +21,9 @@ child 'base_link', twist in the child frame, with the model's drift and noise) a
 `ground_truth` (the true pose, frame 'map') every `ground_truth_every` steps. For the 2-D
 coverage simulation the `odom` frame coincides with `map` at start (REP 105 with an identity
 map -> odom transform), so the start pose parameters are map-frame metres and drift is the only
-difference between the two.
+difference between the two. The keep-out zones (`keep_out_zones`, the bridge's format) are the
+robot's own no-go regions in `map`: the model refuses commands into them and stops at their
+boundary (spot.kinematic), so a bridge fault alone cannot put the robot inside one.
 """
 
 from dataclasses import dataclass
@@ -34,6 +36,7 @@ from hilbert_coverage_ros.nodes.common import (
     MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, INT64_MAX, param
+from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 
@@ -87,10 +90,26 @@ class KinematicSimParams:
                                       'rad/s/sqrt(s), random-walk std of the yaw-rate bias',
                                       lo=0.0, hi=1.0)
     seed: int = param(_MODEL.seed, 'noise and drift seed', lo=0, hi=INT64_MAX)
+    keep_out_zones: str = param(
+        '', "the robot's own keep-out rectangles in the world frame, metres, in the bridge's "
+        "format 'x_min y_min x_max y_max; ...' (give both nodes the same string)",
+        constraints='each zone 4 numbers with x_min < x_max and y_min < y_max')
+    keep_out_margin_m: float = param(safety.KEEP_OUT_MARGIN_M,
+                                     'm, zones are inflated by footprint plus margin',
+                                     lo=0.0, hi=100.0)
 
     def __post_init__(self) -> None:
-        """Refuse values outside their ranges (model_config checks the model's own rules)."""
+        """Refuse values outside their ranges, and a start pose inside a keep-out zone."""
         check_ranges(self)
+        start = np.array([[self.start_x_m, self.start_y_m]])
+        for zone in self.zones():
+            if zone.contains(start)[0]:
+                raise ValueError(f'start_x_m, start_y_m: ({self.start_x_m}, {self.start_y_m}) '
+                                 f'lies in keep-out zone {zone.name}')
+
+    def zones(self) -> list:
+        """Parse `keep_out_zones` into the robot's KeepOutZones (ValueError if malformed)."""
+        return safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
     def model_config(self) -> KinematicConfig:
         """Return the kinematic model's configuration (it validates the values)."""
@@ -110,7 +129,7 @@ class KinematicSimNode:
         """Declare parameters, place the robot, hold its lease and start stepping."""
         self.node = node
         self.params = p = declare_params(node, KinematicSimParams)
-        self.spot = KinematicSpot(p.model_config(),
+        self.spot = KinematicSpot(p.model_config(), p.zones(),
                                   start_pose=(p.start_x_m, p.start_y_m, p.start_theta_rad))
         # The robot side of the stub SDK: the bridge's commands arrive here already leased.
         self.spot.acquire_lease()
@@ -160,6 +179,7 @@ class KinematicSimNode:
         for _ in range(max(0, due)):
             self.spot.step(self.period_ns / NS_PER_S)
             self.last_step_ns += self.period_ns
+            self.spot.now = self.last_step_ns / NS_PER_S  # no float drift over long runs
             self.publish_state(self.last_step_ns)
 
     def publish_state(self, stamp_ns: int) -> None:
