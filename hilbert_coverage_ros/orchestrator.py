@@ -43,6 +43,7 @@ from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.grid import cell_to_point
 from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime.launch import EXECUTORS
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, node_matches
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
@@ -537,13 +538,15 @@ def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str
     return missing
 
 
-def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
+def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False,
+            executor: str = 'single') -> tuple:
     """
     Run the swarm as one rclpy process per node over DDS on a sim clock; return as run_sim.
 
-    Returns (SwarmResult, SwarmObserver, RunOutcome). The JSON gains `runtime`, `exit_code`,
-    `outcome`, `startup_s`, `clock_rate`, `orchestrator_cpu_s` and `processes` ({name: {pid,
-    exit, cpu_s}}).
+    executor is the rclpy executor every node spins (launch.EXECUTORS). Returns (SwarmResult,
+    SwarmObserver, RunOutcome). The JSON gains `runtime`, `exit_code`, `outcome`, `startup_s`,
+    `clock_rate`, `executor`, `orchestrator_cpu_s` and `processes` ({name: {pid, exit,
+    cpu_s}}).
     """
     from hilbert_coverage_ros.runtime import launch
     from hilbert_coverage_ros.runtime.ros import RosSession, StopRequest
@@ -567,7 +570,9 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
             observer = SwarmObserver(session.node, config.robots)
             clock = SimClockPublisher(session.node, settings.step_s)
             started = time.monotonic()
-            children = launch.start_children(plan, env=launch.child_environment())
+            env = launch.child_environment()
+            env[launch.EXECUTOR_ENV] = executor
+            children = launch.start_children(plan, env=env)
             outcome = wait_for_graph(session, children,
                                      missing_from_graph(session, config, recorder), settings,
                                      stop)
@@ -588,6 +593,7 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False) -> tuple:
     result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra={
         'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
         'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
+        'executor': executor,
         'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2), 'processes': processes})
     return result, observer, outcome
 
@@ -641,6 +647,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--rate', type=float, default=ClockSettings.rate,
                         help='ros runtime: sim seconds per wall second at most, in [0.01, 1000] '
                         '(default: %(default)s)')
+    parser.add_argument('--executor', choices=EXECUTORS, default=EXECUTORS[0],
+                        help="ros runtime: the nodes' rclpy executor; 'events' is rclpy's "
+                        'experimental EventsExecutor, less CPU (default: %(default)s)')
     parser.add_argument('-v', '--verbose', action='store_true', help="show nodes' INFO lines")
     return parser
 
@@ -704,7 +713,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
     settings = ClockSettings(rate=float(args.rate))
-    result, observer, outcome = run_ros(config, settings, args.verbose)
+    result, observer, outcome = run_ros(config, settings, args.verbose, args.executor)
     write_outputs(args, result, observer)
     if outcome.code:
         print(f'swarm (ros): {outcome.message}', file=sys.stderr)

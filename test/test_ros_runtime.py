@@ -81,14 +81,17 @@ def node_pid(domain_id: int, *argv_parts: str) -> int:
     raise AssertionError(f'no process with {argv_parts} in domain {domain_id}')
 
 
-def test_one_robot_covers_a_small_map_over_dds_and_the_bag_scores_the_same(domain, tmp_path):
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_one_robot_covers_a_small_map_over_dds_and_the_bag_scores_the_same(domain, tmp_path,
+                                                                           executor):
     proc = subprocess.run(
         swarm_args(tmp_path, '--robots', '1', '--grid', '3', '--density', '0', '--rate', '20',
-                   '--max-sim-time', '300'),
+                   '--max-sim-time', '300', '--executor', executor),
         env=domain_environment(domain), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads((tmp_path / 'summary.json').read_text(encoding='utf-8'))
     assert summary['runtime'] == 'ros' and summary['coverage_ratio'] == 1.0
+    assert summary['executor'] == executor
     assert set(summary['processes']) == {'bag', 'coverage_monitor', 'robot_0/kinematic_sim',
                                          'robot_0/spot_bridge', 'robot_0/trajectory',
                                          'robot_0/planner'}

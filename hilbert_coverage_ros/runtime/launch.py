@@ -33,6 +33,8 @@ import time
 from typing import Optional
 
 PACKAGE = 'hilbert_coverage_ros'
+EXECUTOR_ENV = 'HILBERT_COVERAGE_EXECUTOR'  # which rclpy executor a node spins (runtime.ros)
+EXECUTORS = ('single', 'events')
 # The console scripts that are nodes, and the module each one's main() lives in.
 NODE_MODULES = {
     'kinematic_sim': 'hilbert_coverage_ros.nodes.kinematic_sim',

@@ -20,12 +20,14 @@ The only module that imports rclpy. Importing it switches the message classes to
 
 from collections.abc import Callable, Iterator, Sequence
 import contextlib
+import os
 from pathlib import Path
 import signal
 import sys
 from typing import Any, Optional
 
 from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime.launch import EXECUTOR_ENV, EXECUTORS
 from hilbert_coverage_ros.runtime.params import parse_ros2_params
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -115,6 +117,23 @@ def flush_publishers(node: Node, timeout_s: float = ACK_TIMEOUT_S) -> None:
                 publisher.wait_for_all_acked(Duration(seconds=timeout_s))
 
 
+def make_executor() -> Any:
+    """
+    Return the executor a node process spins: HILBERT_COVERAGE_EXECUTOR 'single' or 'events'.
+
+    'single' (default) is rclpy's SingleThreadedExecutor; 'events' its experimental
+    EventsExecutor (C++), which needs 30-45 % less CPU per node here (BENCHMARKS.md) but is
+    marked experimental upstream.
+    """
+    choice = os.environ.get(EXECUTOR_ENV, 'single')
+    if choice == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if choice not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_ENV}: expected one of {EXECUTORS}, got {choice!r}')
+    return SingleThreadedExecutor()
+
+
 def run_node(node_class: Callable[[Node], Any], node_name: str,
              args: Optional[list[str]] = None) -> int:
     """
@@ -132,11 +151,11 @@ def run_node(node_class: Callable[[Node], Any], node_name: str,
         wrapped = None
         try:
             try:
+                executor = make_executor()
                 wrapped = node_class(node)
             except (ValueError, OSError, ParameterException) as exc:
                 node.get_logger().fatal(f'cannot start: {type(exc).__name__}: {one_line(exc)}')
                 return 2
-            executor = SingleThreadedExecutor()
             executor.add_node(node)
             with contextlib.suppress(ExternalShutdownException):
                 while stop.signal is None and rclpy.ok():
