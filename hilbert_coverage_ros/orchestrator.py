@@ -457,18 +457,37 @@ ROSBAG2_RECORDER = 'rosbag2_recorder'  # `ros2 bag record`'s node name
 # Stop order: the commanding nodes first (a bridge's last stop reaches its simulator), then
 # the simulators and the monitor, the recorder last (it records everyone's final messages).
 STOP_WAVES = (('planner', 'trajectory', 'spot_bridge'), ('kinematic_sim', MONITOR))
-ROBOT_TOPICS = ('odom', 'ground_truth', 'waypoints', 'trajectory', 'trajectory_path',
-                'sdk/se2_trajectory', 'status')
+# Per robot: topic -> (publishing executable, subscribing executables) that always exist
+# (the planner's /coverage/map subscription is optional: use_shared_coverage).
+ROBOT_EDGES = {
+    'odom': ('kinematic_sim', ('spot_bridge', 'planner')),
+    'ground_truth': ('kinematic_sim', ()),
+    'sdk/se2_trajectory': ('spot_bridge', ('kinematic_sim',)),
+    'status': ('spot_bridge', ()),
+    'trajectory': ('trajectory', ('spot_bridge',)),
+    'trajectory_path': ('trajectory', ()),
+    'waypoints': ('planner', ('trajectory',)),
+}
+
+
+def graph_edges(robots: int) -> list:
+    """Return (topic, publisher fqn, subscriber fqns) of every topic of the graph."""
+    monitor = '/' + MONITOR
+    edges = [(MAP_TOPIC, monitor, ()), (STATS_TOPIC, monitor, ())]
+    for i in range(robots):
+        ns = robot_namespace(i)
+        for name, (publisher, subscribers) in ROBOT_EDGES.items():
+            readers = tuple(f'{ns}/{s}' for s in subscribers)
+            edges.append((f'{ns}/{name}', f'{ns}/{publisher}',
+                          readers + ((monitor,) if name == 'odom' else ())))
+    return edges
 
 
 def graph_topics(robots: int) -> list:
     """Return every topic of the graph (DESIGN.md, 'The graph') and /clock."""
     from hilbert_coverage_ros.runtime.ros_swarm import CLOCK_TOPIC
 
-    topics = [MAP_TOPIC, STATS_TOPIC, CLOCK_TOPIC]
-    for i in range(robots):
-        topics += [f'{robot_namespace(i)}/{name}' for name in ROBOT_TOPICS]
-    return topics
+    return [topic for topic, _, _ in graph_edges(robots)] + [CLOCK_TOPIC]
 
 
 def graph_nodes(robots: int) -> list:
@@ -510,15 +529,16 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
 
 def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str]) -> Any:
     """
-    Return a function naming the first node or subscription not yet discovered (None: ready).
+    Return a function naming the first node or endpoint not yet discovered (None: ready).
 
-    Ready: every node of the graph is discovered and subscribed to /clock, and the recorder
-    (if any) to every topic of the graph.
+    Ready: every node of the graph subscribed to /clock, every publisher and subscription of
+    the graph's topics in place (a node makes them after its start-up work: a planner loads
+    its policy), and the recorder (if any) subscribed to every topic.
     """
     from hilbert_coverage_ros.runtime.ros_swarm import CLOCK_TOPIC
 
     nodes = graph_nodes(config.robots)
-    topics = graph_topics(config.robots)
+    edges = graph_edges(config.robots)
 
     def missing() -> Optional[str]:
         found = session.node_names()
@@ -530,10 +550,13 @@ def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str
         for node in nodes:
             if node not in clock_subscribers:
                 return f'{node} on {CLOCK_TOPIC}'
-        if recorder:
-            for topic in topics:
-                if recorder not in session.subscriber_nodes(topic):
-                    return f'{recorder} on {topic}'
+        for topic, publisher, subscribers in edges:
+            if publisher not in session.publisher_nodes(topic):
+                return f'{publisher} publishing {topic}'
+            readers = session.subscriber_nodes(topic)
+            for node in subscribers + ((recorder,) if recorder else ()):
+                if node not in readers:
+                    return f'{node} on {topic}'
         return None
     return missing
 

@@ -48,6 +48,10 @@ class ClockSettings:
     max_lag_s: float = 0.1  # s, the clock waits while a robot's odometry is older than this
     stall_timeout_s: float = 30.0  # s wall without a clock step: the run fails
     startup_timeout_s: float = 120.0  # s wall for every node to be discovered
+    # s wall between discovering every endpoint and starting the clock: this process sees the
+    # endpoints, not whether the other processes have matched each other yet (measured: up to
+    # 0.25 s here; a monitor that matches late misses the robots' first samples).
+    settle_s: float = 1.0
 
     def __post_init__(self) -> None:
         """Refuse settings the loop cannot run with."""
@@ -102,7 +106,7 @@ def wait_for_graph(session: 'RosSession', children: Sequence[Child],
                    missing: Callable[[], Optional[str]], settings: ClockSettings,
                    stop: 'StopRequest') -> Optional[RunOutcome]:
     """
-    Spin until missing() finds nothing missing from the graph; None when ready.
+    Spin until missing() finds nothing missing from the graph, then settle_s more; None if ready.
 
     Otherwise the outcome that ended the wait: a child's death, a stop signal, the timeout
     (naming what was still missing).
@@ -123,6 +127,11 @@ def wait_for_graph(session: 'RosSession', children: Sequence[Child],
         if time.monotonic() >= next_poll:
             next_poll = time.monotonic() + GRAPH_POLL_PERIOD_S
             what = missing()
+    settled = time.monotonic() + settings.settle_s
+    while time.monotonic() < settled:
+        if stop.signal is not None:
+            return stopped_outcome(stop)
+        session.spin_once(0.05)
     return None
 
 
