@@ -71,11 +71,9 @@ def robot_namespace(index: int) -> str:
 
 
 def default_params_file(name: str = 'swarm.yaml') -> Path:
-    """Return the package's params/<name> (source tree or colcon install share/)."""
-    here = Path(__file__).resolve().parent
-    candidates = [here.parent / 'params' / name]
-    if len(here.parents) > 3:
-        candidates.append(here.parents[3] / 'share' / PACKAGE / 'params' / name)
+    """Return the first params/<name> in package_files.share_dirs() (else the first candidate)."""
+    from hilbert_coverage_ros.package_files import share_dirs
+    candidates = [directory / 'params' / name for directory in share_dirs()]
     for candidate in candidates:
         if candidate.is_file():
             return candidate

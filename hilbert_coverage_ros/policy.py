@@ -22,16 +22,15 @@ refuses observations of another layout. No training code is imported.
 
 import json
 from pathlib import Path
-import sys
 from typing import Optional, Union
 
+from hilbert_coverage_ros.package_files import share_dirs
 from hilbert_coverage_ros.rl.networks import build_network, NetworkSpec
 import numpy as np
 from safetensors import SafetensorError
 from safetensors.torch import load_file
 import torch
 
-PACKAGE = 'hilbert_coverage_ros'
 POLICY_FORMAT = 'hilbert_coverage_ros.policy/1'
 REQUIRED_KEYS = ('format', 'name', 'algorithm', 'network', 'observation', 'training',
                  'evaluation', 'steps_definition', 'version')
@@ -39,15 +38,8 @@ OBSERVATION_KEYS = ('grid_channels', 'grid_size', 'channels', 'features', 'width
 
 
 def policy_dirs() -> list:
-    """Directories searched for a policy given by name: source tree, then installed share."""
-    dirs = [Path(__file__).resolve().parent.parent / 'policies']
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        dirs.append(Path(get_package_share_directory(PACKAGE)) / 'policies')
-    except (ImportError, LookupError, ValueError):
-        pass
-    dirs.append(Path(sys.prefix) / 'share' / PACKAGE / 'policies')
-    return dirs
+    """Directories searched for a policy given by name (package_files.share_dirs order)."""
+    return [directory / 'policies' for directory in share_dirs()]
 
 
 def resolve_policy(name_or_path: Union[str, Path]) -> Path:

@@ -16,7 +16,7 @@
 
 import json
 
-from hilbert_coverage_ros.policy import load_policy, resolve_policy
+from hilbert_coverage_ros.policy import load_policy, policy_dirs, resolve_policy
 from hilbert_coverage_ros.rl.checkpoint import save_policy
 from hilbert_coverage_ros.rl.networks import ActionHead, NetworkSpec, QNetwork
 import numpy as np
@@ -109,8 +109,12 @@ def test_observation_of_wrong_width_or_layout_is_refused(tmp_path):
     policy.check_observation_spec(dict(OBS))
 
 
-def test_missing_policy_names_the_search_path(tmp_path):
-    with pytest.raises(FileNotFoundError, match='no-such-policy'):
+def test_missing_policy_names_the_search_path(tmp_path, monkeypatch):
+    # No ROS environment sourced: the ament index is skipped, not an error.
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    with pytest.raises(FileNotFoundError, match='no-such-policy') as error:
         load_policy('no-such-policy')
+    for directory in policy_dirs():
+        assert str(directory) in str(error.value)
     with pytest.raises(FileNotFoundError, match='does not exist'):
         load_policy(tmp_path / 'absent')
