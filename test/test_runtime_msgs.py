@@ -14,19 +14,47 @@
 
 """Tests for runtime.msgs: builders with defaults, array conversions, CDR round trips."""
 
+import importlib.util
 import math
+import os
+import subprocess
+import sys
 
 from hilbert_coverage_ros.runtime import msgs
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
+from rosbags.interfaces import Nodetype
 
 finite = st.floats(-1e4, 1e4, allow_nan=False)
+HAVE_RCLPY = importlib.util.find_spec('rclpy') is not None
 
 
 def roundtrip(msg):
     """Serialize to CDR and back, as a bag reader sees the message."""
     return msgs.deserialize_cdr(msgs.serialize_cdr(msg), msgs.type_name(msg))
+
+
+def as_typestore(msg):
+    """Return msg as a rosbags typestore message, whichever backend built it."""
+    if isinstance(getattr(type(msg), '__msgtype__', None), str):
+        return msg
+    return roundtrip(msg)
+
+
+def leaves(msg, name, path=''):
+    """Yield (field path, base type, value) of every non-message value, walking the typestore."""
+    for field, (kind, detail) in msgs.TYPESTORE.fielddefs[name][1]:
+        value, where = getattr(msg, field), f'{path}.{field}'
+        if kind == Nodetype.NAME:
+            yield from leaves(value, detail, where)
+        elif kind == Nodetype.BASE:
+            yield where, detail[0], value
+        elif detail[0][0] == Nodetype.NAME:
+            for i, item in enumerate(value):
+                yield from leaves(item, detail[0][1], f'{where}[{i}]')
+        else:
+            yield where, detail[0][1][0] + '[]', value
 
 
 def test_make_fills_defaults_recursively_and_rejects_unknown_fields():
@@ -153,9 +181,8 @@ def test_time_messages_split_seconds_and_nanoseconds():
 frames = st.text(alphabet='abcdefghij_/', min_size=0, max_size=12)
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.integers(0, 6), frames, frames, st.integers(0, 2**50))
-def test_fast_cdr_matches_the_rosbags_serializer_byte_for_byte(n, frame, joint, stamp):
+def graph_samples(n, frame, joint, stamp):
+    """Messages of the shapes the graph publishes, and the odd ones the fast encoder declines."""
     rng = np.random.default_rng(n + len(frame))
     t = np.cumsum(rng.uniform(0.0, 0.1, n))
     cols = [rng.normal(size=n) for _ in range(6)]
@@ -171,6 +198,107 @@ def test_fast_cdr_matches_the_rosbags_serializer_byte_for_byte(n, frame, joint, 
     if n:
         odd.points[-1].accelerations.append(odd.points[-1].velocities[0])
     sample.append(odd)
-    for msg in sample:
+    return sample
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 6), frames, frames, st.integers(0, 2**50))
+def test_fast_cdr_matches_the_rosbags_serializer_byte_for_byte(n, frame, joint, stamp):
+    # The fast encoder serves typestore messages, whichever backend is the default here.
+    for msg in map(as_typestore, graph_samples(n, frame, joint, stamp)):
+        assert isinstance(msg.__msgtype__, str)
         expected = bytes(msgs.TYPESTORE.serialize_cdr(msg, msgs.type_name(msg)))
         assert msgs.serialize_cdr(msg) == expected, msgs.type_name(msg)
+
+
+@pytest.mark.skipif(msgs.BACKEND != 'ros', reason='the rosidl classes are not in use')
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 6), frames, frames, st.integers(0, 2**50))
+def test_rosidl_messages_serialize_as_rclpy_does_and_read_back_in_the_typestore(
+        n, frame, joint, stamp):
+    from rclpy.serialization import serialize_message
+    for msg in graph_samples(n, frame, joint, stamp) + [
+            msgs.occupancy_grid(np.array([[0, 100, -1]]), 2.0, (1.0, -1.0), frame, stamp),
+            msgs.diagnostic_array([{'name': frame, 'level': 'ERROR', 'message': joint,
+                                    'values': {'k': 0.5}}], stamp)]:
+        name = msgs.type_name(msg)
+        data, reference = msgs.serialize_cdr(msg), serialize_message(msg)
+        # rclpy leaves CDR alignment padding uninitialised (bytes of earlier buffers show
+        # through), so the bytes are compared after a typestore round trip, which zeroes it.
+        back = msgs.deserialize_cdr(data, name)
+        canonical = bytes(msgs.TYPESTORE.serialize_cdr(back, name))
+        assert len(data) == len(reference) == len(canonical), name
+        assert canonical == bytes(msgs.TYPESTORE.serialize_cdr(
+            msgs.deserialize_cdr(reference, name), name)), name
+        for (where, kind, value), (_, _, read) in zip(leaves(msg, name), leaves(back, name),
+                                                      strict=True):
+            if kind in ('byte', 'octet'):
+                value = value[0]  # rosidl holds a byte as bytes of length 1
+            np.testing.assert_array_equal(np.asarray(value), np.asarray(read), err_msg=where)
+
+
+@pytest.mark.parametrize('name', [*msgs.GRAPH_TYPE_NAMES, 'geometry_msgs/msg/Quaternion',
+                                  'nav_msgs/msg/MapMetaData', 'diagnostic_msgs/msg/KeyValue',
+                                  'diagnostic_msgs/msg/DiagnosticStatus'])
+def test_make_fills_zeros_in_every_backend(name):
+    msg = msgs.make(name)
+    assert msgs.type_name(msg) == name and isinstance(msg, msgs.msg_class(name))
+    for where, kind, value in leaves(as_typestore(msg), name):
+        if kind == 'string':
+            assert value == '', where
+        elif kind.endswith('[]'):
+            assert not np.any(np.asarray(value)), where
+        else:
+            assert value == 0, where
+
+
+def python_with_backend(code, backend=None):
+    """Run code in a fresh interpreter with HILBERT_COVERAGE_MSGS set to backend (None: unset)."""
+    env = {k: v for k, v in os.environ.items() if k != 'HILBERT_COVERAGE_MSGS'}
+    if backend is not None:
+        env['HILBERT_COVERAGE_MSGS'] = backend
+    return subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                          timeout=120, check=False)
+
+
+SWITCH = """
+from hilbert_coverage_ros.runtime import msgs
+top = lambda obj: (obj if isinstance(obj, type) else type(obj)).__module__.split('.')[0]
+print(msgs.BACKEND, top(msgs.Path))
+try:
+    msgs.select_backend('ros')
+except ValueError as exc:
+    print('refused', exc)
+else:
+    built = msgs.path_from_points([[1.0, 2.0]])
+    print(msgs.BACKEND, top(msgs.Path), top(built), top(msgs.make('nav_msgs/msg/Odometry')),
+          top(msgs.Odometry), isinstance(built, msgs.Path))
+    msgs.select_backend('rosbags')
+    print(msgs.BACKEND, top(msgs.Path), top(msgs.path_from_points([[1.0, 2.0]])))
+"""
+
+
+def test_select_backend_switches_every_class_unless_rclpy_is_missing():
+    run = python_with_backend(SWITCH)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[0] == 'rosbags rosbags'
+    if not HAVE_RCLPY:
+        assert lines[1].startswith('refused') and 'rclpy is not importable' in lines[1]
+        return
+    assert lines[1] == 'ros nav_msgs nav_msgs nav_msgs nav_msgs True'
+    assert lines[2] == 'rosbags rosbags rosbags'
+
+
+def test_hilbert_coverage_msgs_forces_one_backend_and_is_checked_at_import():
+    run = python_with_backend(SWITCH, 'rosbags')
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert lines[0] == 'rosbags rosbags'
+    assert lines[1].startswith("refused backend 'ros': HILBERT_COVERAGE_MSGS=rosbags forces")
+    run = python_with_backend('import hilbert_coverage_ros.runtime.msgs', 'rosidl')
+    assert run.returncode != 0
+    assert "ValueError: HILBERT_COVERAGE_MSGS='rosidl': expected one of ros, rosbags" in run.stderr
+    with pytest.raises(ValueError, match='expected one of ros, rosbags'):
+        msgs.select_backend('rosidl')
+    msgs.select_backend(msgs.BACKEND)  # the backend in force is always accepted

@@ -15,8 +15,10 @@
 """
 Message classes of the graph and conversions between messages and numpy arrays.
 
-The classes are the real ROS 2 ones when rclpy is importable, else the `rosbags` typestore classes
-for ROS 2 Jazzy (set HILBERT_COVERAGE_MSGS=rosbags to force those); nodes never see the difference.
+Two backends, same fields and same values: the `rosbags` typestore classes for ROS 2 Jazzy (the
+default: the embedded runtime runs faster on them, BENCHMARKS.md) and the rosidl classes ('ros'),
+which rclpy needs; runtime.ros selects those with `select_backend('ros')`. HILBERT_COVERAGE_MSGS
+(`ros` or `rosbags`) forces one for the whole process. Nodes never see the difference.
 """
 
 import array
@@ -37,14 +39,32 @@ from rosbags.typesys import get_typestore, Stores
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
-def _ros_messages_available() -> bool:
-    if os.environ.get('HILBERT_COVERAGE_MSGS', '') == 'rosbags':
-        return False
+BACKENDS = ('ros', 'rosbags')
+BACKEND_VARIABLE = 'HILBERT_COVERAGE_MSGS'
+_NO_RCLPY = ('rclpy is not importable (source /opt/ros/jazzy/setup.bash, or pip install -r '
+             'requirements-ros.txt)')
+
+
+def _rclpy_importable() -> bool:
     return importlib.util.find_spec('rclpy') is not None
 
 
-# 'ros': rosidl-generated classes (with defaults); 'rosbags': typestore dataclasses (no defaults).
-BACKEND = 'ros' if _ros_messages_available() else 'rosbags'
+def _forced_backend() -> Optional[str]:
+    value = os.environ.get(BACKEND_VARIABLE, '')
+    if not value:
+        return None
+    if value not in BACKENDS:
+        raise ValueError(f'{BACKEND_VARIABLE}={value!r}: expected one of {", ".join(BACKENDS)} '
+                         f'(or unset)')
+    if value == 'ros' and not _rclpy_importable():
+        raise ValueError(f'{BACKEND_VARIABLE}=ros: {_NO_RCLPY}')
+    return value
+
+
+# The backend HILBERT_COVERAGE_MSGS forces (None when unset), read once at import.
+FORCED_BACKEND = _forced_backend()
+# 'rosbags': typestore dataclasses; 'ros': rosidl-generated classes (select_backend switches).
+BACKEND = FORCED_BACKEND or 'rosbags'
 
 # Message types in the graph (DESIGN.md, "The graph"); the bag recorder accepts any type.
 GRAPH_TYPE_NAMES = (
@@ -140,37 +160,117 @@ def _coerce(name: str, desc: tuple[Any, Any], value: Any) -> Any:
     return value
 
 
-def _layout(type_name: str) -> tuple[type, list[tuple[str, Any, bool]], frozenset]:
-    """Return (class, [(field, desc, is_array)], field names) of a typestore type, cached."""
+def _layout(type_name: str) -> tuple[type, Optional[list[tuple[str, Any, bool]]], frozenset]:
+    """
+    Return (class, [(field, desc, is_array)], field names) of a type, cached.
+
+    The rows come from the Jazzy typestore in both backends (the rosidl classes have the same
+    fields, less rosbags' placeholder in empty messages); they are None for a rosidl type that
+    the typestore does not know.
+    """
     layout = _layout_cache.get(type_name)
     if layout is None:
         cls = msg_class(type_name)
-        _, fielddefs = TYPESTORE.fielddefs[type_name]
-        rows = [(fname, desc, desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE))
-                for fname, desc in fielddefs]
-        layout = (cls, rows, frozenset(fname for fname, _, _ in rows))
+        rows: Optional[list[tuple[str, Any, bool]]] = None
+        if type_name in TYPESTORE.fielddefs:
+            _, fielddefs = TYPESTORE.fielddefs[type_name]
+            rows = [(fname, desc, desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE))
+                    for fname, desc in fielddefs]
+        if BACKEND == 'ros':
+            names = frozenset(cls.get_fields_and_field_types())
+            rows = None if rows is None else [row for row in rows if row[0] in names]
+        else:
+            names = frozenset(fname for fname, _, _ in rows or ())
+        layout = (cls, rows, names)
         _layout_cache[type_name] = layout
     return layout
 
 
+# rosidl stores numeric sequences as array.array of these type codes (bool and byte: lists).
+_ROS_TYPECODES = {
+    'char': 'B', 'int8': 'b', 'uint8': 'B', 'int16': 'h', 'uint16': 'H', 'int32': 'i',
+    'uint32': 'I', 'int64': 'q', 'uint64': 'Q', 'float32': 'f', 'float64': 'd',
+}
+_ROS_BYTES = ('byte', 'octet')
+
+
+def _ros_value(desc: tuple[Any, Any], value: Any) -> Any:
+    """Bring a value in the rosbags representation into the one the rosidl classes hold."""
+    kind, detail = desc
+    if kind == Nodetype.BASE:
+        if detail[0] in _ROS_BYTES and isinstance(value, (int, np.integer)):
+            return bytes([int(value)])
+        return value
+    if kind == Nodetype.NAME:
+        return value
+    base = detail[0][1][0] if detail[0][0] == Nodetype.BASE else None
+    if base in _ROS_BYTES:
+        return [v if isinstance(v, bytes) else bytes([int(v)]) for v in value]
+    if base == 'bool':
+        return [bool(v) for v in value]
+    if kind == Nodetype.SEQUENCE and base in _ROS_TYPECODES:
+        return array.array(_ROS_TYPECODES[base], np.ascontiguousarray(value).tobytes())
+    return value  # fixed numeric arrays stay numpy (as rosidl holds them), the rest lists
+
+
 def make(type_name: str, **fields: Any) -> Any:
-    """Build any message by type name; fields left out get ROS defaults (zeros, '', empty)."""
-    if BACKEND == 'ros':
-        cls = msg_class(type_name)
-        unknown = sorted(set(fields) - set(cls.get_fields_and_field_types()))
-        if unknown:
-            raise ValueError(f'{type_name}: unknown field(s) {unknown}')
-        return cls(**fields)
+    """
+    Build any message by type name; fields left out get zeros, '' and empty sequences.
+
+    Both backends give the same values: a .msg file's own defaults (Quaternion.w = 1) are not
+    applied, so a message reads the same whichever classes built it.
+    """
     cls, rows, names = _layout(type_name)
     if not names.issuperset(fields):
         raise ValueError(f'{type_name}: unknown field(s) {sorted(set(fields) - names)}')
+    if BACKEND == 'ros':
+        return _make_ros(cls, rows, fields)
     args = {}
-    for fname, desc, is_array in rows:
+    for fname, desc, is_array in rows or ():
         if fname in fields:
             args[fname] = _coerce(fname, desc, fields[fname]) if is_array else fields[fname]
         else:
             args[fname] = _default_for(desc)
     return cls(**args)
+
+
+def _make_ros(cls: type, rows: Optional[list[tuple[str, Any, bool]]], fields: dict) -> Any:
+    if rows is None:
+        return cls(**fields)
+    args = {}
+    for fname, desc, is_array in rows:
+        if fname in fields:
+            value = _coerce(fname, desc, fields[fname]) if is_array else fields[fname]
+        else:
+            value = _default_for(desc)
+        args[fname] = _ros_value(desc, value)
+    return cls(**args)
+
+
+def select_backend(name: str) -> None:
+    """
+    Switch the message classes to `name` ('ros': rosidl, 'rosbags': typestore) for the process.
+
+    Every later lookup (msg_class, make, the builders, msgs.Path and the other class names)
+    follows; messages built before keep their classes. Refused (ValueError) for 'ros' without
+    rclpy, and for a backend other than the one HILBERT_COVERAGE_MSGS forces.
+    """
+    global BACKEND
+    if name not in BACKENDS:
+        raise ValueError(f'backend: expected one of {", ".join(BACKENDS)}, got {name!r}')
+    if FORCED_BACKEND is not None and name != FORCED_BACKEND:
+        raise ValueError(f'backend {name!r}: {BACKEND_VARIABLE}={FORCED_BACKEND} forces the '
+                         f'{FORCED_BACKEND!r} message classes in this process; unset it to '
+                         f'use {name!r}')
+    if name == BACKEND:
+        return
+    if name == 'ros' and not _rclpy_importable():
+        raise ValueError(f"backend 'ros': {_NO_RCLPY}")
+    BACKEND = name
+    _class_cache.clear()
+    _layout_cache.clear()
+    _ODOMETRY_LAYOUTS.clear()
+    _C.__dict__.clear()
 
 
 class _Classes:
@@ -380,12 +480,11 @@ def occupancy_grid(data: Any, resolution: float, origin: Sequence[float] = (0.0,
         raise ValueError(f'resolution: must be > 0, got {resolution}')
     ox, oy = float(origin[0]), float(origin[1])
     cells = np.ascontiguousarray(grid, dtype=np.int8).reshape(-1)
-    values: Any = array.array('b', cells.tobytes()) if BACKEND == 'ros' else cells
     info = make('nav_msgs/msg/MapMetaData', map_load_time=time_msg(stamp_ns),
                 resolution=resolution, width=int(grid.shape[1]), height=int(grid.shape[0]),
                 origin=pose(ox, oy, 0.0))
     return make('nav_msgs/msg/OccupancyGrid', header=header(stamp_ns, frame_id), info=info,
-                data=values)
+                data=cells)
 
 
 def grid_from_occupancy(msg: Any) -> GridArrays:
@@ -517,7 +616,7 @@ def diagnostic_array(statuses: Sequence[dict[str, Any]], stamp_ns: int) -> Any:
         values = [make('diagnostic_msgs/msg/KeyValue', key=str(k), value=_value_text(str(k), v))
                   for k, v in dict(status.get('values', {})).items()]
         out.append(make('diagnostic_msgs/msg/DiagnosticStatus',
-                        level=bytes([level]) if BACKEND == 'ros' else level,
+                        level=level,
                         name=str(status.get('name', '')),
                         message=str(status.get('message', '')),
                         hardware_id=str(status.get('hardware_id', '')), values=values))
@@ -703,8 +802,9 @@ _FAST_CDR = {'nav_msgs/msg/Odometry': _cdr_odometry, 'nav_msgs/msg/Path': _cdr_p
 
 
 def serialize_cdr(msg: Any) -> bytes:
-    """Serialize a message to CDR bytes, as rosbag2 stores it."""
-    if BACKEND == 'ros':
+    """Serialize a message of either backend to CDR bytes, as rosbag2 stores it."""
+    if not isinstance(getattr(type(msg), '__msgtype__', None), str):
+        # A rosidl message: rclpy serializes it (the fast encoder reads typestore messages).
         from hilbert_coverage_ros.runtime import ros
         return ros.serialize_message(msg)
     name = type_name(msg)
@@ -720,12 +820,28 @@ def deserialize_cdr(data: bytes, name: str) -> Any:
     return TYPESTORE.deserialize_cdr(data, name)
 
 
-# The classes of the graph, for create_publisher / create_subscription.
-Time = msg_class('builtin_interfaces/msg/Time')
-Header = msg_class('std_msgs/msg/Header')
-PoseStamped = msg_class('geometry_msgs/msg/PoseStamped')
-Path = msg_class('nav_msgs/msg/Path')
-Odometry = msg_class('nav_msgs/msg/Odometry')
-OccupancyGrid = msg_class('nav_msgs/msg/OccupancyGrid')
-MultiDOFJointTrajectory = msg_class('trajectory_msgs/msg/MultiDOFJointTrajectory')
-DiagnosticArray = msg_class('diagnostic_msgs/msg/DiagnosticArray')
+# The classes of the graph, for create_publisher / create_subscription: msgs.Path and the others
+# are looked up on each access (PEP 562), so they follow select_backend.
+GRAPH_CLASSES = {
+    'Time': 'builtin_interfaces/msg/Time',
+    'Header': 'std_msgs/msg/Header',
+    'PoseStamped': 'geometry_msgs/msg/PoseStamped',
+    'Path': 'nav_msgs/msg/Path',
+    'Odometry': 'nav_msgs/msg/Odometry',
+    'OccupancyGrid': 'nav_msgs/msg/OccupancyGrid',
+    'MultiDOFJointTrajectory': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
+    'DiagnosticArray': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
+
+def __getattr__(name: str) -> type:
+    """Return the current backend's class for a name of GRAPH_CLASSES (msgs.Path, ...)."""
+    graph_type = GRAPH_CLASSES.get(name)
+    if graph_type is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    return msg_class(graph_type)
+
+
+def __dir__() -> list:
+    """List the module's names, the lazily resolved graph classes included."""
+    return sorted(set(globals()) | set(GRAPH_CLASSES))
