@@ -278,16 +278,28 @@ else:
 """
 
 
-def test_select_backend_switches_every_class_unless_rclpy_is_missing():
+# Makes rclpy unimportable in the child (importlib.util.find_spec then returns None).
+NO_RCLPY = "import sys; sys.modules['rclpy'] = None\n"
+
+
+@pytest.mark.skipif(not HAVE_RCLPY, reason='rclpy is not installed')
+def test_select_backend_switches_every_class():
     run = python_with_backend(SWITCH)
     assert run.returncode == 0, run.stderr
+    assert run.stdout.splitlines() == ['rosbags rosbags',
+                                       'ros nav_msgs nav_msgs nav_msgs nav_msgs True',
+                                       'rosbags rosbags rosbags']
+
+
+def test_without_rclpy_the_ros_backend_is_refused():
+    run = python_with_backend(NO_RCLPY + SWITCH)
+    assert run.returncode == 0, run.stderr
     lines = run.stdout.splitlines()
-    assert lines[0] == 'rosbags rosbags'
-    if not HAVE_RCLPY:
-        assert lines[1].startswith('refused') and 'rclpy is not importable' in lines[1]
-        return
-    assert lines[1] == 'ros nav_msgs nav_msgs nav_msgs nav_msgs True'
-    assert lines[2] == 'rosbags rosbags rosbags'
+    assert lines[0] == 'rosbags rosbags' and len(lines) == 2
+    assert lines[1].startswith("refused backend 'ros': rclpy is not importable")
+    run = python_with_backend(NO_RCLPY + 'import hilbert_coverage_ros.runtime.msgs', 'ros')
+    assert run.returncode != 0
+    assert 'ValueError: HILBERT_COVERAGE_MSGS=ros: rclpy is not importable' in run.stderr
 
 
 def test_hilbert_coverage_msgs_forces_one_backend_and_is_checked_at_import():
