@@ -19,8 +19,9 @@ Subscribes to every topic it discovers (or the ones listed), with the QoS its pu
 (a latched map is recorded as latched), stamps each message with the node clock (sim time under
 `use_sim_time`), and writes the CDR bytes to a rosbag2 MCAP directory through rosbags. The bag
 is finished (summary, metadata.yaml) on every stop the runtime handles. The one node that needs
-rclpy itself (serialized subscriptions, graph queries): it does not run on the embedded runtime,
-which has its own recorder (runtime.sim.SimBagRecorder).
+rclpy itself (serialized subscriptions, graph queries; runtime.ros is imported where they are
+used, so importing this module switches no message classes): it does not run on the embedded
+runtime, which has its own recorder (runtime.sim.SimBagRecorder).
 """
 
 from dataclasses import dataclass
@@ -32,7 +33,6 @@ from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.bag_writer import BagWriter, STORAGE
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.runtime.qos import spec_of
-from hilbert_coverage_ros.runtime.ros import endpoint_qos, run_node, steady_clock
 
 
 @dataclass
@@ -62,6 +62,7 @@ class BagRecorderNode:
 
     def __init__(self, node: Any) -> None:
         """Declare parameters, open the bag and start discovering topics."""
+        from hilbert_coverage_ros.runtime.ros import steady_clock  # rclpy only here (a node)
         self.node = node
         self.params = p = declare_params(node, BagRecorderParams)
         if not p.output:
@@ -76,6 +77,7 @@ class BagRecorderNode:
 
     def discover(self) -> None:
         """Subscribe to every new topic that has a publisher (whose QoS the recording takes)."""
+        from hilbert_coverage_ros.runtime.ros import endpoint_qos
         for topic, types in self.node.get_topic_names_and_types():
             if (topic in self.subscriptions or topic in self.skipped or is_hidden(topic)
                     or (self.wanted is not None and topic not in self.wanted)):
@@ -109,6 +111,7 @@ class BagRecorderNode:
 
 def main() -> None:
     """Run the recorder (console script `bag_recorder`)."""
+    from hilbert_coverage_ros.runtime.ros import run_node  # rclpy is imported only here
     sys.exit(run_node(BagRecorderNode, 'bag_recorder'))
 
 
