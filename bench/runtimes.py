@@ -58,6 +58,7 @@ def main() -> None:
     parser.add_argument('--robots', type=int, default=4)
     parser.add_argument('--grid', default=None, help='generated W or WxH map (default: params)')
     parser.add_argument('--rate', type=float, default=None, help='ros runtime clock rate')
+    parser.add_argument('--executor', default=None, help='ros runtime: single or events')
     args = parser.parse_args()
     extra = ['--robots', str(args.robots)] + (['--grid', args.grid] if args.grid else [])
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg',
@@ -66,14 +67,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix='bench_runtimes_') as tmpdir:
         tmp = Path(tmpdir)
         sim = run_swarm('sim', tmp, extra, env)
-        ros = run_swarm('ros', tmp, extra + (['--rate', str(args.rate)] if args.rate else []),
-                        env)
+        ros_extra = (['--rate', str(args.rate)] if args.rate else []) + (
+            ['--executor', args.executor] if args.executor else [])
+        ros = run_swarm('ros', tmp, extra + ros_extra, env)
     keys = ('coverage_ratio', 'redundancy', 'coverage_time_s', 'sim_time_s', 'wall_time_s',
             'real_time_factor', 'bag_mb', 'exit')
     print(f'{"figure":<18} {"sim":>10} {"ros":>10}')
     for key in keys:
         print(f'{key:<18} {sim[key]:>10.3f} {ros[key]:>10.3f}')
-    print(f'ros start-up (discovery) {ros["startup_s"]:.2f} s, clock rate {ros["clock_rate"]}')
+    print(f'ros start-up (discovery) {ros["startup_s"]:.2f} s, clock rate {ros["clock_rate"]}, '
+          f'executor {ros["executor"]}, orchestrator CPU {ros["orchestrator_cpu_s"]:.2f} s')
     print(f'{"process":<24} {"cpu s":>8} {"cpu per sim s":>14}')
     for name, child in ros['processes'].items():
         print(f'{name:<24} {child["cpu_s"]:>8.2f} {child["cpu_s"] / ros["sim_time_s"]:>14.4f}')
@@ -83,7 +86,8 @@ def main() -> None:
                    f'{platform.python_version()}',
         'robots': args.robots, 'sim': {k: sim[k] for k in keys},
         'ros': {**{k: ros[k] for k in keys}, 'startup_s': ros['startup_s'],
-                'clock_rate': ros['clock_rate'], 'node_cpu_s': total_cpu,
+                'clock_rate': ros['clock_rate'], 'executor': ros['executor'],
+                'node_cpu_s': round(total_cpu, 2), 'orchestrator_cpu_s': ros['orchestrator_cpu_s'],
                 'processes': {n: c['cpu_s'] for n, c in ros['processes'].items()}},
         'coverage_time_ratio_ros_over_sim': round(ros['coverage_time_s']
                                                   / sim['coverage_time_s'], 4),
