@@ -671,7 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--executor', choices=EXECUTORS, default='events',
                         help="ros runtime: the nodes' rclpy executor: 'events' (rclpy's "
                         "EventsExecutor, experimental upstream, 40 %% less CPU here) or 'single' "
-                        "(SingleThreadedExecutor, what a node started alone spins; "
+                        '(SingleThreadedExecutor, what a node started alone spins; '
                         'default: %(default)s)')
     parser.add_argument('-v', '--verbose', action='store_true', help="show nodes' INFO lines")
     return parser
