@@ -47,6 +47,7 @@ from hilbert_coverage_ros.runtime.launch import EXECUTORS
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, node_matches
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.stop import StopRequest
 import numpy as np
 import yaml
 
@@ -371,11 +372,13 @@ def build_sim_swarm(config: SwarmConfig, executor: SimExecutor,
 
 
 def run_sim(config: SwarmConfig,
-            node_class: Optional[Callable[[str], Callable[[Any], Any]]] = None) -> tuple:
+            node_class: Optional[Callable[[str], Callable[[Any], Any]]] = None,
+            stop: Optional[StopRequest] = None) -> tuple:
     """
-    Run the swarm on the embedded runtime until covered or max_sim_time_s; record the bag.
+    Run the swarm on the embedded runtime until covered, max_sim_time_s or a stop signal.
 
-    Returns (SwarmResult, SwarmObserver).
+    The bag is finished on every way out (a signal in `stop`, an exception). Returns
+    (SwarmResult, SwarmObserver).
     """
     wall_start = time.perf_counter()
     executor = SimExecutor()
@@ -385,8 +388,9 @@ def run_sim(config: SwarmConfig,
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = SimBagRecorder(executor, config.bag) if config.bag is not None else None
+    stopped = (lambda: False) if stop is None else (lambda: stop.signal is not None)
     try:
-        executor.spin_until(lambda: observer.covered, config.max_sim_time_s)
+        executor.spin_until(lambda: observer.covered or stopped(), config.max_sim_time_s)
     finally:
         if recorder is not None:
             recorder.close()
@@ -559,18 +563,19 @@ def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str
     return missing
 
 
-def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False,
+def run_ros(config: SwarmConfig, settings: Any, stop: StopRequest, verbose: bool = False,
             executor: str = 'single') -> tuple:
     """
     Run the swarm as one rclpy process per node over DDS on a sim clock; return as run_sim.
 
-    executor is the rclpy executor every node spins (launch.EXECUTORS). Returns (SwarmResult,
+    stop ends it on a signal; executor is the rclpy executor every node spins
+    (launch.EXECUTORS). Returns (SwarmResult,
     SwarmObserver, RunOutcome). The JSON gains `runtime`, `exit_code`, `outcome`, `startup_s`,
     `clock_rate`, `executor`, `orchestrator_cpu_s` and `processes` ({name: {pid, exit,
     cpu_s}}).
     """
     from hilbert_coverage_ros.runtime import launch
-    from hilbert_coverage_ros.runtime.ros import RosSession, StopRequest
+    from hilbert_coverage_ros.runtime.ros import RosSession
     from hilbert_coverage_ros.runtime.ros_swarm import (
         drive_clock, SimClockPublisher, wait_for_graph)
 
@@ -581,7 +586,7 @@ def run_ros(config: SwarmConfig, settings: Any, verbose: bool = False,
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = None
     cpu_start = time.process_time()
-    with tempfile.TemporaryDirectory(prefix='swarm_') as tmp, StopRequest() as stop:
+    with tempfile.TemporaryDirectory(prefix='swarm_') as tmp:
         plan = process_plan(config, write_overlay(sections, Path(tmp) / 'overlay.yaml'), verbose)
         if config.bag is not None:
             recorder = '/' + (ROSBAG2_RECORDER if plan[0].argv[0] == 'ros2' else RECORDER)
@@ -725,18 +730,22 @@ def write_outputs(args: argparse.Namespace, result: SwarmResult,
         args.json.write_text(json.dumps(result.summary(), indent=2) + '\n', encoding='utf-8')
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the swarm the arguments describe; return the exit code."""
+def run(args: argparse.Namespace, stop: StopRequest) -> int:
+    """Run the swarm the arguments describe until done or stopped; return the exit code."""
     config = config_from_args(args)
     if args.runtime == 'sim':
-        result, observer = run_sim(config)
+        result, observer = run_sim(config, stop=stop)
         write_outputs(args, result, observer)
+        if stop.signal is not None:
+            print(f'swarm: stopped by {stop.name} at {result.sim_time_s:.1f} s of sim time'
+                  + (f'; bag {result.bag} finished' if result.bag else ''), file=sys.stderr)
+            return stop.exit_code
         return 0 if result.covered else 1
     if importlib.util.find_spec('rclpy') is None:
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
     settings = ClockSettings(rate=float(args.rate))
-    result, observer, outcome = run_ros(config, settings, args.verbose, args.executor)
+    result, observer, outcome = run_ros(config, settings, stop, args.verbose, args.executor)
     write_outputs(args, result, observer)
     if outcome.code:
         print(f'swarm (ros): {outcome.message}', file=sys.stderr)
@@ -744,17 +753,26 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run `swarm` (console script); 0 covered, 1 time limit, 2 bad input, 3 a node failed."""
+    """
+    Run `swarm` (console script).
+
+    Exit 0 covered, 1 time limit, 2 bad input, 3 a node failed (ros runtime), 128 + the signal
+    on SIGINT (130), SIGTERM (143) or SIGHUP (129), with the bag finished.
+    """
     args = build_parser().parse_args(argv)
     if args.runtime == 'sim':
         single_threaded_inference()
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format='%(levelname)s %(message)s')
     try:
-        return run(args)
+        with StopRequest() as stop:
+            return run(args, stop)
     except (ValueError, OSError) as exc:
         print(f'swarm: {exc}', file=sys.stderr)
         return 2
+    except RuntimeError as exc:  # the embedded executor's own failure (a message storm)
+        print(f'swarm: {exc} (the bag is finished)', file=sys.stderr)
+        return 3
 
 
 if __name__ == '__main__':

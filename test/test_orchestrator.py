@@ -15,7 +15,9 @@
 """Tests for the orchestrator: overlay parameters, the sim run, the ros process plan, shutdown."""
 
 import json
+import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
 import time
@@ -383,3 +385,53 @@ def test_start_cells_follow_the_hilbert_order_and_are_distinct():
     assert cells.tolist() == order[[0, 5, 10]].tolist()
     with pytest.raises(ValueError, match='only 15 free cells'):
         orchestrator.start_cells(free, 16)
+
+
+class SignalAt:
+    """A stand-in node that sends this process the given signals at 1.0 s of sim time."""
+
+    signals: tuple = ()
+
+    def __init__(self, node):
+        self.timer = node.create_timer(1.0, self.fire)
+
+    def fire(self):
+        self.timer.cancel()
+        for sig in self.signals:
+            os.kill(os.getpid(), sig)
+
+
+@pytest.mark.parametrize('signals, code', [
+    ((signal.SIGINT,), 130), ((signal.SIGINT, signal.SIGINT), 130),
+    ((signal.SIGTERM,), 143), ((signal.SIGHUP,), 129)])
+def test_a_stop_signal_ends_the_sim_run_in_one_line_with_the_bag_finished(
+        tmp_path, monkeypatch, capsys, signals, code):
+    stopper = type('Stopper', (SignalAt,), {'signals': signals})
+    monkeypatch.setattr(orchestrator, 'load_node_class', {**FAKES, 'trajectory': stopper}.get)
+    cfg = config(tmp_path)
+    out = tmp_path / 'summary.json'
+    assert orchestrator.main(['--runtime', 'sim', '--params', str(cfg.params_file), '--robots',
+                              '1', '--bag', str(tmp_path / 'b'), '--json', str(out),
+                              '--no-plot']) == code
+    err = capsys.readouterr().err.strip().splitlines()
+    name = signal.Signals(signals[0]).name
+    assert err == [f'swarm: stopped by {name} at 1.0 s of sim time; bag {tmp_path / "b"} finished']
+    assert json.loads(out.read_text(encoding='utf-8'))['sim_time_s'] == pytest.approx(1.0)
+    with Reader(tmp_path / 'b') as reader:  # metadata.yaml and the MCAP summary are written
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts['/robot_0/odom'] == 50
+        assert sum(1 for _ in reader.messages()) == sum(counts.values())
+    # the handlers are restored once the run is over
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_failing_node_leaves_a_finished_bag(tmp_path, monkeypatch):
+    def storm(node):
+        publisher = node.create_publisher(msgs.Path, 'loop', 10)
+        node.create_subscription(msgs.Path, 'loop', publisher.publish, 10)
+        node.create_timer(0.5, lambda: publisher.publish(msgs.path_from_points([[0.0, 0.0]])))
+    monkeypatch.setattr(orchestrator, 'load_node_class', {**FAKES, 'trajectory': storm}.get)
+    with pytest.raises(RuntimeError, match='message storm'):
+        run_sim(config(tmp_path, robots=1))
+    with Reader(tmp_path / 'bag') as reader:
+        assert sum(1 for _ in reader.messages()) > 0

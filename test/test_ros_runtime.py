@@ -113,20 +113,21 @@ def test_one_robot_covers_a_small_map_over_dds_and_the_bag_scores_the_same(domai
     assert swarm['coverage_time_s'] == pytest.approx(summary['coverage_time_s'], abs=0.5)
 
 
-def test_ctrl_c_stops_every_child_and_the_bag_stays_readable(domain, tmp_path):
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_signal_ends_every_child_and_the_bag_stays_readable(domain, tmp_path, sig):
     proc = subprocess.Popen(swarm_args(tmp_path, '--robots', '1', '--grid', '8'),
                             env=domain_environment(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
         wait_for_sim_clock(domain, proc, 2)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=90)
     finally:
         proc.kill()
-    assert proc.returncode == 130, err[-3000:]
-    assert 'stopped by SIGINT' in err
+    assert proc.returncode == 128 + sig, err[-3000:]
+    assert f'stopped by {signal.Signals(sig).name}' in err and 'Traceback' not in err
     summary = json.loads((tmp_path / 'summary.json').read_text(encoding='utf-8'))
-    assert summary['exit_code'] == 130 and len(summary['processes']) == 6
+    assert summary['exit_code'] == 128 + sig and len(summary['processes']) == 6
     for name, child in summary['processes'].items():
         assert child['exit'] is not None, name
         assert not Path(f'/proc/{child["pid"]}').exists(), name

@@ -22,13 +22,13 @@ from collections.abc import Callable, Iterator, Sequence
 import contextlib
 import os
 from pathlib import Path
-import signal
 import sys
 from typing import Any, Optional
 
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.launch import EXECUTOR_ENV, EXECUTORS
 from hilbert_coverage_ros.runtime.params import parse_ros2_params
+from hilbert_coverage_ros.runtime.stop import StopRequest
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -40,34 +40,8 @@ from rclpy.signals import SignalHandlerOptions
 
 msgs.select_backend('ros')
 
-# Signals that end a node cleanly; a node's stop handlers run before the context goes down.
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 SPIN_PERIOD_S = 0.1  # s, the longest a stop request waits for the executor to return
 ACK_TIMEOUT_S = 0.5  # s, how long the last messages (a stop command) may take to be acked
-
-
-class StopRequest:
-    """The first stop signal received while installed (a context manager)."""
-
-    def __init__(self) -> None:
-        """Record nothing yet."""
-        self.signal: Optional[int] = None
-        self._previous: dict = {}
-
-    def _on_signal(self, signum: int, _frame: Any) -> None:
-        if self.signal is None:
-            self.signal = signum
-
-    def __enter__(self) -> 'StopRequest':
-        """Catch STOP_SIGNALS: a second Ctrl-C while stopping does not cut the stop short."""
-        for sig in STOP_SIGNALS:
-            self._previous[sig] = signal.signal(sig, self._on_signal)
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        """Restore the previous handlers."""
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
 
 
 def one_line(exc: BaseException) -> str:

@@ -32,7 +32,8 @@ from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.launch import Child, first_dead
 
 if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects only
-    from hilbert_coverage_ros.runtime.ros import RosSession, StopRequest
+    from hilbert_coverage_ros.runtime.ros import RosSession
+    from hilbert_coverage_ros.runtime.stop import StopRequest
 
 CLOCK_TOPIC = '/clock'
 POLL_PERIOD_S = 0.2  # s wall, how often children, coverage and the time limit are checked
@@ -91,8 +92,7 @@ class RunOutcome:
 
 def stopped_outcome(stop: 'StopRequest') -> RunOutcome:
     """Return the outcome of a run ended by a signal (exit 128 + its number)."""
-    name = signal.Signals(stop.signal).name
-    return RunOutcome(128 + int(stop.signal), f'stopped by {name}')
+    return RunOutcome(stop.exit_code, f'stopped by {stop.name}')
 
 
 def dead_outcome(child: Child) -> RunOutcome:
