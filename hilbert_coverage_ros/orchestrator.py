@@ -83,6 +83,13 @@ def default_params_file(name: str = 'swarm.yaml') -> Path:
     return candidates[0]
 
 
+# Bounds of the command line, stated in --help: beyond them a run cannot be useful here (a
+# 1024 x 1024 map is a million cells, the coverage monitor's robots parameter stops at 1000).
+MAX_ROBOTS = 1000
+MAX_GRID_SIDE = 1024
+MAX_SIM_TIME_S = 1e6
+
+
 @dataclass
 class SwarmConfig:
     """What to run; map fields left as None keep the params file's (or the nodes') values."""
@@ -101,19 +108,20 @@ class SwarmConfig:
     extra: dict = field(default_factory=dict)  # more overlay sections {node key: {name: value}}
 
     def __post_init__(self) -> None:
-        """Refuse values no run can use."""
-        if self.robots < 1:
-            raise ValueError(f'--robots must be >= 1, got {self.robots}')
-        if not self.max_sim_time_s > 0.0:
-            raise ValueError(f'--max-sim-time must be > 0, got {self.max_sim_time_s}')
+        """Refuse values no run can use (LIMITS: the bounds --help states)."""
+        if not 1 <= self.robots <= MAX_ROBOTS:
+            raise ValueError(f'--robots must lie in [1, {MAX_ROBOTS}], got {self.robots}')
+        if not 0.0 < self.max_sim_time_s <= MAX_SIM_TIME_S:  # also refuses nan and inf
+            raise ValueError(f'--max-sim-time must lie in (0, {MAX_SIM_TIME_S:g}] s, got '
+                             f'{self.max_sim_time_s}')
         if self.density is not None and not 0.0 <= self.density < 1.0:
             raise ValueError(f'--density must lie in [0, 1), got {self.density}')
         if self.cell_size_m is not None and not self.cell_size_m > 0.0:
             raise ValueError(f'--cell-size must be > 0, got {self.cell_size_m}')
         for name in ('grid_width', 'grid_height'):
             value = getattr(self, name)
-            if value is not None and value < 1:
-                raise ValueError(f'--grid sides must be >= 1, got {value}')
+            if value is not None and not 1 <= value <= MAX_GRID_SIDE:
+                raise ValueError(f'--grid sides must lie in [1, {MAX_GRID_SIDE}], got {value}')
 
 
 def overlay_sections(config: SwarmConfig) -> dict:
@@ -634,8 +642,9 @@ def parse_grid(text: str) -> tuple:
         sides = [int(p) for p in parts]
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f'--grid {text!r}: expected W or WxH') from exc
-    if len(sides) not in (1, 2) or min(sides) < 1:
-        raise argparse.ArgumentTypeError(f'--grid {text!r}: expected W or WxH, sides >= 1')
+    if len(sides) not in (1, 2) or not 1 <= min(sides) <= max(sides) <= MAX_GRID_SIDE:
+        raise argparse.ArgumentTypeError(
+            f'--grid {text!r}: expected W or WxH, sides in [1, {MAX_GRID_SIDE}]')
     return sides[0], sides[-1]
 
 
@@ -644,16 +653,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog='swarm', description=__doc__.strip().splitlines()[0])
     parser.add_argument('--robots', type=int, default=None,
-                        help='robots (default: coverage_monitor.robots in --params)')
+                        help=f'robots, 1-{MAX_ROBOTS} and at most the free cells '
+                        '(default: coverage_monitor.robots in --params)')
     source = parser.add_mutually_exclusive_group()
     source.add_argument('--map', dest='map_yaml', default=None,
                         help='nav2 map_server YAML (default: the params file map)')
     source.add_argument('--grid', type=parse_grid, default=None,
-                        help='generate a W or WxH cell map instead')
+                        help=f'generate a W or WxH cell map instead (sides 1-{MAX_GRID_SIDE})')
     parser.add_argument('--density', type=float, default=None,
                         help='generated map: obstacle fraction in [0, 1)')
     parser.add_argument('--map-seed', type=int, default=None, help='generated map: seed')
-    parser.add_argument('--cell-size', type=float, default=None, help='m, generated map cells')
+    parser.add_argument('--cell-size', type=float, default=None,
+                        help='m, generated map cells, in [0.001, 1000]')
     parser.add_argument('--policy', default=None,
                         help="planner policy: shipped name, path or 'baseline:<name>'")
     parser.add_argument('--params', type=Path, default=default_params_file(),
@@ -662,7 +673,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='bag directory to create (default: out/swarm_<time>)')
     parser.add_argument('--no-bag', action='store_true', help='do not record a bag')
     parser.add_argument('--max-sim-time', type=float, default=1800.0,
-                        help='s of sim time, stop here if not covered (default: %(default)s)')
+                        help='s of sim time, stop here if not covered, in '
+                        f'(0, {MAX_SIM_TIME_S:g}] (default: %(default)s)')
     parser.add_argument('--json', type=Path, default=None, help='write the summary JSON here')
     parser.add_argument('--plot', type=Path, default=None,
                         help='PNG of paths over the coverage map (default: out/swarm_<time>.png)')
@@ -733,6 +745,7 @@ def write_outputs(args: argparse.Namespace, result: SwarmResult,
 def run(args: argparse.Namespace, stop: StopRequest) -> int:
     """Run the swarm the arguments describe until done or stopped; return the exit code."""
     config = config_from_args(args)
+    settings = ClockSettings(rate=float(args.rate))
     if args.runtime == 'sim':
         result, observer = run_sim(config, stop=stop)
         write_outputs(args, result, observer)
@@ -744,7 +757,6 @@ def run(args: argparse.Namespace, stop: StopRequest) -> int:
     if importlib.util.find_spec('rclpy') is None:
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
-    settings = ClockSettings(rate=float(args.rate))
     result, observer, outcome = run_ros(config, settings, stop, args.verbose, args.executor)
     write_outputs(args, result, observer)
     if outcome.code:

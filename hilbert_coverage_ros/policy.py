@@ -125,13 +125,22 @@ class Policy:
         return (cum < rng.random((len(cum), 1))).sum(axis=1).clip(0, logits.shape[1] - 1)
 
 
+MAX_METADATA_BYTES = 10_000_000  # a shipped policy's JSON is a few kB
+
+
 def read_metadata(stem: Path) -> dict:
     """Read and validate ``<stem>.json``."""
     json_path = stem.with_suffix('.json')
+    if json_path.stat().st_size > MAX_METADATA_BYTES:
+        raise ValueError(f'policy metadata {json_path}: {json_path.stat().st_size} bytes, more '
+                         f'than the {MAX_METADATA_BYTES} a policy description takes')
     try:
         metadata = json.loads(json_path.read_text(encoding='utf-8'))
     except json.JSONDecodeError as err:
         raise ValueError(f'policy metadata {json_path}: not valid JSON ({err})') from err
+    except RecursionError:
+        raise ValueError(f'policy metadata {json_path}: nested too deeply to be a policy '
+                         'description') from None
     if not isinstance(metadata, dict):
         raise ValueError(f'policy metadata {json_path}: expected an object')
     missing = [k for k in REQUIRED_KEYS if k not in metadata]

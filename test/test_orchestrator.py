@@ -435,3 +435,20 @@ def test_a_failing_node_leaves_a_finished_bag(tmp_path, monkeypatch):
         run_sim(config(tmp_path, robots=1))
     with Reader(tmp_path / 'bag') as reader:
         assert sum(1 for _ in reader.messages()) > 0
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--max-sim-time', 'inf'], '--max-sim-time must lie in (0, 1e+06] s, got inf'),
+    (['--max-sim-time', 'nan'], '--max-sim-time must lie in (0, 1e+06] s, got nan'),
+    (['--grid', '100000'], 'sides in [1, 1024]'),
+    (['--robots', '100000'], '--robots must lie in [1, 1000], got 100000'),
+    (['--cell-size', '1e-300'], 'map_cell_size_m must lie in [0.001, 1000.0]'),
+    (['--rate', '0'], '--rate must lie in [0.01, 1000], got 0.0'),
+])
+def test_absurd_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
+    try:
+        code = orchestrator.main(['--runtime', 'sim', '--no-bag', '--no-plot', *argv])
+    except SystemExit as exit_info:  # argparse's own refusals
+        code = exit_info.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err

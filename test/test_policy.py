@@ -99,6 +99,30 @@ def test_wrong_or_missing_metadata_is_refused(tmp_path):
         load_policy(tmp_path / 'tiny')
 
 
+@pytest.mark.parametrize('key, value', [('hidden', 10 ** 12), ('conv_channels', 2 ** 40),
+                                        ('grid_size', -1), ('hidden', True)])
+def test_a_network_spec_no_machine_could_build_is_refused_before_allocating(tmp_path, key,
+                                                                             value):
+    write(tmp_path)
+    path = tmp_path / 'tiny.json'
+    meta = json.loads(path.read_text())
+    meta['network']['spec'][key] = value
+    path.write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=f'network spec: {key} must be an int in'):
+        load_policy(tmp_path / 'tiny')
+
+
+def test_metadata_nested_or_grown_beyond_a_policy_description_is_refused(tmp_path):
+    write(tmp_path)
+    path = tmp_path / 'tiny.json'
+    path.write_text('{"a": ' * 200_000 + '1' + '}' * 200_000)
+    with pytest.raises(ValueError, match='nested too deeply'):
+        load_policy(tmp_path / 'tiny')
+    path.write_text(' ' * 10_000_001)
+    with pytest.raises(ValueError, match='more than the 10000000'):
+        load_policy(tmp_path / 'tiny')
+
+
 def test_observation_of_wrong_width_or_layout_is_refused(tmp_path):
     write(tmp_path)
     policy = load_policy(tmp_path / 'tiny')

@@ -28,6 +28,12 @@ import torch
 from torch import nn
 
 
+# Largest shapes a policy file may ask for: far above any network trained here (hidden 128),
+# far below one that cannot be allocated (hidden 10**12 asks for 1.6 PB before a weight is read).
+SPEC_LIMITS = {'grid_channels': 64, 'grid_size': 63, 'extra_features': 4096, 'num_actions': 64,
+               'conv_channels': 1024, 'hidden': 16384}
+
+
 @dataclass(frozen=True)
 class NetworkSpec:
     """Shapes of a policy network; stored in the policy JSON so a loader can rebuild it."""
@@ -55,10 +61,11 @@ class NetworkSpec:
         if not isinstance(data, dict) or set(data) != names:
             raise ValueError(f'network spec: expected keys {sorted(names)}, got {data!r}')
         values = {}
-        for key in names:
-            if not isinstance(data[key], int) or data[key] < 0:
-                raise ValueError(f'network spec: {key} must be a non-negative int, '
-                                 f'got {data[key]!r}')
+        for key in sorted(names):
+            if (not isinstance(data[key], int) or isinstance(data[key], bool)
+                    or not 0 <= data[key] <= SPEC_LIMITS[key]):
+                raise ValueError(f'network spec: {key} must be an int in [0, '
+                                 f'{SPEC_LIMITS[key]}], got {data[key]!r}')
             values[key] = data[key]
         if values['num_actions'] < 1 or values['hidden'] < 1:
             raise ValueError(f'network spec: num_actions and hidden must be >= 1, got {data!r}')
