@@ -101,8 +101,8 @@ def test_wrong_or_missing_metadata_is_refused(tmp_path):
 
 @pytest.mark.parametrize('key, value', [('hidden', 10 ** 12), ('conv_channels', 2 ** 40),
                                         ('grid_size', -1), ('hidden', True)])
-def test_a_network_spec_no_machine_could_build_is_refused_before_allocating(tmp_path, key,
-                                                                             value):
+def test_a_network_spec_no_machine_could_build_is_refused_before_allocating(
+        tmp_path, key, value):
     write(tmp_path)
     path = tmp_path / 'tiny.json'
     meta = json.loads(path.read_text())
