@@ -43,8 +43,10 @@ from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.grid import cell_to_point
 from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.runtime import msgs, qos
-from hilbert_coverage_ros.runtime.launch import EXECUTORS
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, node_matches
+from hilbert_coverage_ros.runtime.launch import EXECUTORS, NODE_MODULES
+from hilbert_coverage_ros.runtime.params import (
+    load_ros2_params_yaml, names_node, node_matches, params_class_of, parse_ros2_params,
+    RCL_PARAMETERS, spelling_hint)
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
 from hilbert_coverage_ros.runtime.stop import StopRequest
@@ -705,6 +707,7 @@ def config_from_args(args: argparse.Namespace) -> SwarmConfig:
         if robots is None:
             monitor = importlib.import_module(NODE_CLASSES[MONITOR][0])
             robots = monitor.CoverageMonitorParams.robots
+    check_params_file(params_file, int(robots))
     stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
     bag = None if args.no_bag else (args.bag or Path('out') / f'swarm_{stamp}')
     if bag is not None and bag.exists():
@@ -715,6 +718,41 @@ def config_from_args(args: argparse.Namespace) -> SwarmConfig:
                        map_yaml=args.map_yaml, grid_width=width, grid_height=height,
                        density=args.density, map_seed=args.map_seed,
                        cell_size_m=args.cell_size, policy=args.policy)
+
+
+def node_parameters(executable: str) -> set:
+    """Return the parameter names a node executable declares (its params dataclass's fields)."""
+    module = importlib.import_module(NODE_MODULES[executable])
+    return {f.name for f in dataclasses.fields(params_class_of(module))}
+
+
+def check_params_file(path: Path, robots: int) -> None:
+    """
+    Refuse a params file that sets a parameter no node of the swarm would declare.
+
+    A section naming a node ('/**/spot_bridge') may set only that node's parameters; a
+    wildcard section ('/**') only what some node it reaches declares; a section reaching no
+    node of the swarm is refused too. ValueError naming the file, the parameter, the section
+    and the node, with the closest right spelling.
+    """
+    nodes = graph_nodes(robots) + ['/' + RECORDER]
+    declared = {exe: node_parameters(exe) for exe in NODE_MODULES}
+    for key, values in parse_ros2_params(path.read_text(encoding='utf-8'), str(path)):
+        reached = {fqn.rsplit('/', 1)[-1] for fqn in nodes if node_matches(key, fqn)}
+        named = names_node(key)
+        if named is not None and named not in NODE_MODULES:
+            raise ValueError(f'{path}: section {key} names no node of the swarm'
+                             + spelling_hint(named, NODE_MODULES))
+        if not reached:
+            continue  # e.g. a robot index beyond --robots
+        for executable in ([named] if named else sorted(reached)):
+            known = set().union(*(declared[e] for e in reached)) if named is None \
+                else declared[executable]
+            unknown = sorted(set(values) - known - RCL_PARAMETERS)
+            if unknown:
+                who = executable if named else 'any node it reaches'
+                raise ValueError(f'{path}: {unknown[0]} (section {key}) is not a parameter of '
+                                 f'{who}{spelling_hint(unknown[0], known)}')
 
 
 def single_threaded_inference() -> None:

@@ -452,3 +452,28 @@ def test_absurd_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, messag
         code = exit_info.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
+
+
+@pytest.mark.parametrize('content, message', [
+    ('/**/spot_bridge:\n  ros__parameters:\n    keep_out_zone: x\n',
+     'keep_out_zone (section /**/spot_bridge) is not a parameter of spot_bridge (did you mean '
+     "'keep_out_zones'?)"),
+    ('/**/trajectroy:\n  ros__parameters:\n    v_max_mps: 0.5\n',
+     "section /**/trajectroy names no node of the swarm (did you mean 'trajectory'?)"),
+    ('/**:\n  ros__parameters:\n    map_seeed: 3\n',
+     'map_seeed (section /**) is not a parameter of any node it reaches (did you mean '
+     "'map_seed'?)"),
+])
+def test_a_misspelled_parameter_is_named_with_its_node_and_nothing_starts(
+        tmp_path, capsys, content, message):
+    params = tmp_path / 'params.yaml'
+    params.write_text(content, encoding='utf-8')
+    assert orchestrator.main(['--params', str(params), '--robots', '1', '--bag',
+                              str(tmp_path / 'bag')]) == 2
+    assert capsys.readouterr().err == f'swarm: {params}: {message}\n'
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_the_shipped_params_files_name_only_parameters_their_nodes_declare():
+    for path in sorted((Path(orchestrator.__file__).parents[1] / 'params').glob('*.yaml')):
+        orchestrator.check_params_file(path, robots=16)

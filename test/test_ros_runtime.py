@@ -161,6 +161,10 @@ def test_a_child_killed_by_sigkill_stops_the_swarm_and_is_named(domain, tmp_path
     ("/**:\n  ros__parameters:\n    odom_timeout_s: 'soon'\n", 'odom_timeout_s'),
     ('/**:\n  ros__parameters:\n    odom_timeout_s: [1.0,\n', 'not valid YAML'),
     ('- a list\n', 'must map to a dictionary'),
+    ('/**/spot_bridge:\n  ros__parameters:\n    keep_out_zone: x\n',
+     'keep_out_zone (section /**/spot_bridge) is not a parameter of /spot_bridge (did you mean '
+     "'keep_out_zones'?)"),
+    ('/**:\n  ros__parameters:\n    odom_timeout_s: -1.0\n', 'odom_timeout_s'),
 ])
 def test_a_bad_parameter_file_ends_the_node_with_one_line_and_exit_2(
         domain, tmp_path, content, named):

@@ -23,6 +23,7 @@ typed instance.
 
 from collections.abc import Callable
 import dataclasses
+import difflib
 import importlib
 import math
 from pathlib import Path
@@ -464,3 +465,44 @@ def params_file_mismatches(path: Any, node_fqn: str, params_class: type[Any]) ->
             # rclpy refuses an integer for a double parameter; write 1.0, not 1.
             problems.append(f'parameter {name!r}: write {values[name]} as a float')
     return problems
+
+
+# Parameters rclpy declares on every node itself.
+RCL_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
+def params_class_of(module: Any) -> type:
+    """Return the parameters dataclass a node module defines (the one `*Params` class)."""
+    found = [value for name, value in vars(module).items()
+             if name.endswith('Params') and dataclasses.is_dataclass(value)
+             and value.__module__ == module.__name__]
+    if len(found) != 1:
+        raise ValueError(f'{module.__name__}: expected one *Params dataclass, found {found}')
+    return found[0]
+
+
+def names_node(key: str) -> Optional[str]:
+    """Return the node name a parameters-file key ends in ('/**/planner': 'planner'), or None."""
+    last = key.strip('/').split('/')[-1]
+    return None if last in ('*', '**') else last
+
+
+def unknown_parameters(sections: list, node_fqn: str, known: Any) -> list[str]:
+    """
+    Return 'key (section S)' for each parameter that a section naming this node sets, unknown.
+
+    Only sections whose key ends in the node's own name count ('/**/spot_bridge',
+    '/robot_0/spot_bridge'): a '/**' section speaks to every node, and what it sets is checked
+    against all of them by the orchestrator.
+    """
+    node_name = node_fqn.rsplit('/', 1)[-1]
+    allowed = set(known) | RCL_PARAMETERS
+    return [f'{name} (section {key})' for key, values in sections
+            if names_node(key) == node_name and node_matches(key, node_fqn)
+            for name in values if name not in allowed]
+
+
+def spelling_hint(name: str, known: Any) -> str:
+    """Return " (did you mean 'x'?)" for the closest known name, or ''."""
+    close = difflib.get_close_matches(name.split(' ')[0], sorted(known), n=1)
+    return f' (did you mean {close[0]!r}?)' if close else ''

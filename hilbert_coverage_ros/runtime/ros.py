@@ -20,6 +20,7 @@ The only module that imports rclpy. Importing it switches the message classes to
 
 from collections.abc import Callable, Iterator, Sequence
 import contextlib
+import dataclasses
 import os
 from pathlib import Path
 import sys
@@ -27,7 +28,8 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.launch import EXECUTOR_ENV, EXECUTORS
-from hilbert_coverage_ros.runtime.params import parse_ros2_params
+from hilbert_coverage_ros.runtime.params import (
+    params_class_of, parse_ros2_params, spelling_hint, unknown_parameters)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -62,25 +64,41 @@ def params_files(args: Sequence[str]) -> list:
     return files
 
 
-def init_rclpy(args: Optional[list[str]], program: str) -> bool:
+def init_rclpy(args: Optional[list[str]], program: str) -> Optional[list]:
     """
-    Initialise rclpy without its signal handlers; print one line and return False if refused.
+    Initialise rclpy without its signal handlers; return the params files' sections.
 
     The params files are read first (ValueError / OSError in one line, where rcl would print
-    its own error beside ours); then rcl parses --ros-args.
+    its own error beside ours); then rcl parses --ros-args. Refused: one line, None.
     """
     try:
-        for path in params_files(sys.argv if args is None else args):
-            parse_ros2_params(Path(path).read_text(encoding='utf-8'), path)
+        sections = [section for path in params_files(sys.argv if args is None else args)
+                    for section in parse_ros2_params(Path(path).read_text(encoding='utf-8'),
+                                                     path)]
     except (ValueError, OSError) as exc:
         print(f'{program}: cannot start: {one_line(exc)}', file=sys.stderr)
-        return False
+        return None
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: B902 - RCLError is not importable by a stable name
         print(f'{program}: cannot start: {one_line(exc)}', file=sys.stderr)
-        return False
-    return True
+        return None
+    return sections
+
+
+def check_known(node_class: Any, fqn: str, sections: list) -> None:
+    """
+    Refuse (ValueError) a parameter that a section naming this node sets and it does not have.
+
+    Checked before the node is built (nothing starts, no lease is taken): the parameters are
+    the fields of the params dataclass its module defines.
+    """
+    known = {f.name for f in dataclasses.fields(params_class_of(
+        sys.modules[node_class.__module__]))}
+    unknown = unknown_parameters(sections, fqn, known)
+    if unknown:
+        raise ValueError(f'{unknown[0]} is not a parameter of {fqn}'
+                         + spelling_hint(unknown[0], known))
 
 
 def flush_publishers(node: Node, timeout_s: float = ACK_TIMEOUT_S) -> None:
@@ -119,13 +137,15 @@ def run_node(node_class: Callable[[Node], Any], node_name: str,
     lease) has run and its last messages are acknowledged.
     """
     with StopRequest() as stop:
-        if not init_rclpy(args, node_name):
+        sections = init_rclpy(args, node_name)
+        if sections is None:
             return 2
         node = Node(node_name)
         wrapped = None
         try:
             try:
                 executor = make_executor()
+                check_known(node_class, node.get_fully_qualified_name(), sections)
                 wrapped = node_class(node)
             except (ValueError, OSError, ParameterException) as exc:
                 node.get_logger().fatal(f'cannot start: {type(exc).__name__}: {one_line(exc)}')
@@ -159,7 +179,7 @@ class RosSession:
 
     def __init__(self, node_name: str, args: Optional[list[str]] = None) -> None:
         """Initialise rclpy and make the node; ValueError if rcl refuses to start."""
-        if not init_rclpy(args, node_name):
+        if init_rclpy(args, node_name) is None:
             raise ValueError('rclpy could not be initialised (see above)')
         self.node = Node(node_name)
         self.executor = SingleThreadedExecutor()
