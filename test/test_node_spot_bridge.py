@@ -19,7 +19,7 @@ from hilbert_coverage_ros.nodes import spot_bridge as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim import SimNode, SimTime
 from hilbert_coverage_ros.spot import safety
 from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo
@@ -113,6 +113,49 @@ def test_stale_odometry_stops_the_robot():
     graph.send(again)  # and nothing moves the robot while odometry is stale
     assert len(graph.commands) == 2
     assert 'watchdog holds the robot' in graph.warnings()[-1]
+
+
+def test_frozen_odometry_stops_the_robot_within_odom_timeout_of_its_stamp():
+    graph = Graph(odom_timeout_s=0.3)
+    graph.executor.spin_for(0.1)
+    graph.send(graph.plan([[1.0, 1.0], [9.0, 1.0]])[1])
+    frozen_ns = graph.executor.now_ns
+    graph.odom_timer.cancel()  # the driver keeps publishing, always the same sample
+    graph.odom_timer = graph.probe.create_timer(0.02, lambda: graph.odom.publish(
+        msgs.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, frozen_ns)))
+    graph.executor.spin_for(0.3)
+    assert graph.stops() == []
+    graph.executor.spin_for(0.15)  # odom_timeout_s + one control period after that stamp
+    assert len(graph.stops()) == 1
+    assert any('frozen or reordered odometry' in w for w in graph.warnings())
+    assert any('watchdog: odometry stale' in w for w in graph.warnings())
+
+
+class SteppedClock:
+    """The bridge's ROS clock, stepped by offset_ns against the executor's steady one."""
+
+    def __init__(self, executor):
+        self.executor = executor
+        self.offset_ns = 0
+
+    def now(self):
+        return SimTime(nanoseconds=self.executor.now_ns + self.offset_ns)
+
+
+@pytest.mark.parametrize('step_s', [100.0, -4.0])
+def test_a_step_of_ros_time_neither_blinds_nor_trips_the_watchdog(step_s):
+    graph = Graph(odom_timeout_s=0.3, setpoint_timeout_s=0.5)
+    clock = SteppedClock(graph.executor)
+    graph.node.get_clock = lambda: clock
+    graph.executor.spin_for(0.1)
+    graph.send(graph.plan([[1.0, 1.0], [9.0, 1.0]])[1])  # about 12 s long
+    clock.offset_ns = int(step_s * 1e9)  # an NTP step, a restarted /clock
+    graph.executor.spin_for(2.0)
+    assert graph.stops() == []  # not tripped: odometry keeps coming, stamped as before
+    graph.odom_timer.cancel()  # and not blind: lost odometry still stops the robot
+    graph.executor.spin_for(0.45)
+    assert len(graph.stops()) == 1
+    assert 'watchdog: odometry stale' in graph.warnings()[-1]
 
 
 def test_absurd_odometry_counts_as_none_and_stops_the_robot():

@@ -35,6 +35,20 @@ def now_ns(node: Any) -> int:
     return int(node.get_clock().now().nanoseconds)
 
 
+def steady_clock(node: Any) -> Any:
+    """
+    Return a clock of the node's that never steps (its .now() as the node clock's).
+
+    On the embedded runtime that is the executor's simulated clock, which only moves forward;
+    on rclpy a STEADY_TIME clock (runtime.ros, imported only then).
+    """
+    getter = getattr(node, 'get_steady_clock', None)
+    if getter is not None:
+        return getter()
+    from hilbert_coverage_ros.runtime.ros import steady_clock as rclpy_steady_clock
+    return rclpy_steady_clock()
+
+
 def check_frame(what: str, frame_id: str, expected: str) -> None:
     """Reject a message whose header frame is not the expected one."""
     if frame_id != expected:

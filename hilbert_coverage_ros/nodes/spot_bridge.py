@@ -35,7 +35,7 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
-    MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
+    MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.spot import safety
@@ -244,6 +244,9 @@ class SpotBridgeNode:
         self.params = p = declare_params(node, SpotBridgeParams)
         self.zones = safety.parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
         self.pose: Optional[msgs.Odom2D] = None  # latest accepted odometry
+        # The watchdog ages inputs on a clock that never steps: a jump of ROS time (a
+        # /clock restart, an NTP step) must neither blind it nor trip it.
+        self.steady = steady_clock(node)
         self.watchdog = safety.Watchdog(p.setpoint_timeout_s, p.odom_timeout_s)
         command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
                                             qos.PLAN)
@@ -259,12 +262,14 @@ class SpotBridgeNode:
                                  guarded(node, 'trajectory', self.on_trajectory), qos.PLAN)
         node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
                                  qos.SENSOR)
-        node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control))
+        node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control),
+                          clock=self.steady)
         node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync))
         node.create_timer(p.lease_keepalive_period_s,
                           guarded(node, 'lease', self.sdk.keep_lease_alive))
         node.create_timer(p.estop_keepalive_period_s, guarded(node, 'estop', self.on_estop))
-        node.create_timer(p.status_period_s, guarded(node, 'status', self.publish_status))
+        node.create_timer(p.status_period_s, guarded(node, 'status', self.publish_status),
+                          clock=self.steady)
         self.executing = False  # a trajectory was sent and not stopped since
         self.stopped_for: Optional[str] = None  # watchdog reason of the stop in force
         self.last_command = 'none'
@@ -272,8 +277,12 @@ class SpotBridgeNode:
                        'start_offset_drops': 0, 'stops_sent': 0}
 
     def now_s(self) -> float:
-        """Return the node clock in seconds."""
+        """Return the node clock (ROS time: what trajectories are scheduled on) in seconds."""
         return now_ns(self.node) / NS_PER_S
+
+    def steady_s(self) -> float:
+        """Return the steady clock in seconds (what the watchdog ages inputs on)."""
+        return self.steady.now().nanoseconds / NS_PER_S
 
     def on_trajectory(self, msg: Any) -> None:
         """Gate a trajectory and command it; a dropped one is logged and counted."""
@@ -281,8 +290,8 @@ class SpotBridgeNode:
         now = self.now_s()
         try:
             setpoints = msgs.se2_from_trajectory(msg)
-            poses = gate_trajectory(setpoints, now, self.watchdog.reason(now), self.zones, p,
-                                    self.pose)
+            poses = gate_trajectory(setpoints, now, self.watchdog.reason(self.steady_s()),
+                                    self.zones, p, self.pose)
         except ValueError as exc:
             self.counts['commands_dropped'] += 1
             self.counts['keep_out_drops'] += isinstance(exc, safety.KeepOutViolation)
@@ -296,18 +305,31 @@ class SpotBridgeNode:
             self.counts['commands_dropped'] += 1
             raise Rejected(f'trajectory: the SDK refused it: {result.message}')
         self.counts['commands_sent'] += 1
-        self.watchdog.feed_setpoints(now, setpoints.reference_ns / NS_PER_S + poses[-1, 0])
+        steady = self.steady_s()
+        end_s = setpoints.reference_ns / NS_PER_S + poses[-1, 0]  # ROS time of the last setpoint
+        self.watchdog.feed_setpoints(steady, steady + (end_s - now))
         self.executing = True
         self.stopped_for = None
 
     def on_odom(self, msg: Any) -> None:
-        """Feed the watchdog and the SDK's robot state with a fresh odometry sample."""
+        """
+        Feed the watchdog and the SDK's robot state with a new odometry sample.
+
+        New means stamped after the last one fed: the same stamp republished (a frozen driver)
+        or an older one is not fed, so the watchdog stops the robot odom_timeout_s after the
+        last new stamp arrived, whatever ROS time does meanwhile.
+        """
         p = self.params
         state = msgs.odometry_to_pose(msg)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
-        check_fresh('odom', state.stamp_ns, now_ns(self.node), p.odom_timeout_s)
         check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
-        self.watchdog.feed_odometry(self.now_s())
+        if self.pose is not None and state.stamp_ns <= self.pose.stamp_ns:
+            self.node.get_logger().warning(
+                f'odom: not fed to the watchdog: stamped {state.stamp_ns} ns, not after the last '
+                f'({self.pose.stamp_ns} ns): frozen or reordered odometry',
+                throttle_duration_sec=1.0)
+            return
+        self.watchdog.feed_odometry(self.steady_s())
         self.pose = state
         if isinstance(self.sdk, TopicSpotSdk):  # a real Spot reports its own state
             self.sdk.observe_odometry(state)
@@ -315,7 +337,7 @@ class SpotBridgeNode:
     def on_control(self) -> None:
         """Stop the robot once when the watchdog finds setpoints or odometry stale."""
         now = self.now_s()
-        reason = self.watchdog.reason(now)
+        reason = self.watchdog.reason(self.steady_s())
         if reason is not None and self.stopped_for is None and self.executing:
             self.sdk.stop()
             self.executing = False
@@ -357,8 +379,7 @@ class SpotBridgeNode:
 
     def publish_status(self) -> None:
         """Publish lease, E-Stop, time sync, watchdog, keep-out and last-command status."""
-        now = self.now_s()
-        reason = self.watchdog.reason(now)
+        reason = self.watchdog.reason(self.steady_s())
         try:
             state: Optional[RobotState] = self.sdk.robot_state()
         except ValueError:

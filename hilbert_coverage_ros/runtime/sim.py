@@ -401,6 +401,10 @@ class SimNode:
         """Return the simulated clock."""
         return self._clock
 
+    def get_steady_clock(self) -> SimClock:
+        """Return a clock that never steps: the executor's simulated clock only moves forward."""
+        return self._clock
+
     def resolve_topic_name(self, topic: str) -> str:
         """Resolve a topic name against this node's namespace and name."""
         return resolve_topic_name(topic, self._namespace, self._name)
@@ -421,8 +425,13 @@ class SimNode:
         self.subscriptions.append(subscription)
         return subscription
 
-    def create_timer(self, timer_period_sec: float, callback: Callable[[], None]) -> SimTimer:
-        """Call callback every timer_period_sec of simulated time."""
+    def create_timer(self, timer_period_sec: float, callback: Callable[[], None],
+                     callback_group: Any = None, clock: Any = None) -> SimTimer:
+        """
+        Call callback every timer_period_sec of simulated time.
+
+        callback_group is ignored (one thread); every clock of a SimNode is the executor's.
+        """
         period_ns = int(round(float(timer_period_sec) * 1e9))
         if period_ns <= 0:
             raise ValueError(f'timer_period_sec: must be > 0, got {timer_period_sec!r}')
