@@ -477,3 +477,13 @@ def test_a_misspelled_parameter_is_named_with_its_node_and_nothing_starts(
 def test_the_shipped_params_files_name_only_parameters_their_nodes_declare():
     for path in sorted((Path(orchestrator.__file__).parents[1] / 'params').glob('*.yaml')):
         orchestrator.check_params_file(path, robots=16)
+
+
+def test_the_ros_runtime_without_rclpy_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    real_find_spec = orchestrator.importlib.util.find_spec
+    monkeypatch.setattr(orchestrator.importlib.util, 'find_spec',
+                        lambda name, *a: None if name == 'rclpy' else real_find_spec(name, *a))
+    assert orchestrator.main(['--runtime', 'ros', '--no-bag', '--no-plot']) == 2
+    assert capsys.readouterr().err == (
+        'swarm: --runtime ros needs rclpy: install requirements-ros.txt (or source a ROS 2 '
+        'Jazzy installation)\n')
