@@ -792,7 +792,7 @@ def run(args: argparse.Namespace, stop: StopRequest) -> int:
                   + (f'; bag {result.bag} finished' if result.bag else ''), file=sys.stderr)
             return stop.exit_code
         return 0 if result.covered else 1
-    if importlib.util.find_spec('rclpy') is None:
+    if not msgs.rclpy_available():
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
     result, observer, outcome = run_ros(config, settings, stop, args.verbose, args.executor)

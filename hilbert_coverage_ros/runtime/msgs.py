@@ -45,7 +45,8 @@ _NO_RCLPY = ('rclpy is not importable (source /opt/ros/jazzy/setup.bash, or pip 
              'requirements-ros.txt)')
 
 
-def _rclpy_importable() -> bool:
+def rclpy_available() -> bool:
+    """Return whether rclpy can be imported here (the rclpy runtime and rosidl classes need it)."""
     return importlib.util.find_spec('rclpy') is not None
 
 
@@ -56,7 +57,7 @@ def _forced_backend() -> Optional[str]:
     if value not in BACKENDS:
         raise ValueError(f'{BACKEND_VARIABLE}={value!r}: expected one of {", ".join(BACKENDS)} '
                          f'(or unset)')
-    if value == 'ros' and not _rclpy_importable():
+    if value == 'ros' and not rclpy_available():
         raise ValueError(f'{BACKEND_VARIABLE}=ros: {_NO_RCLPY}')
     return value
 
@@ -264,7 +265,7 @@ def select_backend(name: str) -> None:
                          f'use {name!r}')
     if name == BACKEND:
         return
-    if name == 'ros' and not _rclpy_importable():
+    if name == 'ros' and not rclpy_available():
         raise ValueError(f"backend 'ros': {_NO_RCLPY}")
     BACKEND = name
     _class_cache.clear()
