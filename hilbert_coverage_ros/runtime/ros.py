@@ -156,9 +156,10 @@ def run_node(node_class: Callable[[Node], Any], node_name: str,
                     executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         finally:
             close = getattr(wrapped, 'close', None)
-            if close is not None and rclpy.ok():
+            if close is not None:  # even after an external shutdown: a bag must be finished
                 close()
-                flush_publishers(node)
+                if rclpy.ok():
+                    flush_publishers(node)
             node.destroy_node()
             rclpy.try_shutdown()
     return 0
