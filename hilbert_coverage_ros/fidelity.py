@@ -920,3 +920,26 @@ def main(argv: Optional[list] = None) -> int:
 
 if __name__ == '__main__':
     sys.exit(main())
+
+
+def ground_truth_tracks(bag: str) -> dict:
+    """
+    Return {robot namespace: (t (N,) s, xy (N, 2) m)} of every `<ns>/ground_truth` in a bag.
+
+    Times are the messages' header stamps (sim time), sorted; for keep_apart.min_pairwise_distance.
+    """
+    samples: dict = {}
+    stream = BagStream(Path(bag))
+    for topic, _, time_ns, raw in stream.messages(
+            lambda topic, _: topic.endswith('/ground_truth')):
+        samples.setdefault(topic.rpartition('/')[0], []).append(
+            (header_stamp_ns(raw, time_ns) * 1e-9, *odometry_xy(raw)))
+    tracks = {}
+    for namespace, rows in sorted(samples.items(), key=lambda kv: _natural_key_text(kv[0])):
+        arr = np.array(sorted(rows), dtype=np.float64).reshape(-1, 3)
+        tracks[namespace] = (arr[:, 0], arr[:, 1:])
+    return tracks
+
+
+def _natural_key_text(text: str) -> list:
+    return [int(part) if part.isdigit() else part for part in re.split(r'(\d+)', text)]

@@ -470,8 +470,12 @@ ROBOT_EDGES = {
 
 def graph_edges(robots: int) -> list:
     """Return (topic, publisher fqn, subscriber fqns) of every topic of the graph."""
+    from hilbert_coverage_ros.keep_apart import SWARM_POSES_TOPIC
+
     monitor = '/' + MONITOR
-    edges = [(MAP_TOPIC, monitor, ()), (STATS_TOPIC, monitor, ())]
+    # Readers of /swarm/poses are optional (keep_apart, min_separation_m), as is /coverage/map.
+    edges = [(MAP_TOPIC, monitor, ()), (STATS_TOPIC, monitor, ()),
+             (SWARM_POSES_TOPIC, monitor, ())]
     for i in range(robots):
         ns = robot_namespace(i)
         for name, (publisher, subscribers) in ROBOT_EDGES.items():

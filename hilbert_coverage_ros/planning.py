@@ -28,6 +28,7 @@ from typing import Optional
 from hilbert_coverage_ros import baselines, env, grid
 from hilbert_coverage_ros.grid import ACTION_DELTAS, GridMap, STAY
 from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros.keep_apart import Constraints, yield_route
 import numpy as np
 
 # Chooses one action (grid.ACTION_DELTAS index) for the robot standing at `cell` (x, y), given the
@@ -42,7 +43,8 @@ class PolicyActor:
 
     Observations are built by env.build_observation with the policy's observation spec, over the
     model's visited mask, the map's reward zones and the obstacle-aware Hilbert index. The
-    `agents` channel is empty: a robot's planner does not see the others, only their coverage.
+    `agents` channel shows `other_agents` ((K, 2) x, y cells; the planner sets it to the other
+    robots' cells before each roll-out, see keep_apart; empty when None).
     The curve-guided feature (when the spec has it) keeps its pointer into the Hilbert order
     across calls, as an environment agent does.
     """
@@ -54,6 +56,7 @@ class PolicyActor:
         self.grid_map = grid_map
         self.indexer = indexer
         self.pointer: Optional[int] = None
+        self.other_agents: Optional[np.ndarray] = None
 
     def observation(self, visited: np.ndarray, cell: np.ndarray) -> np.ndarray:
         """Return the policy's flat float32 observation of the robot at `cell`."""
@@ -67,8 +70,8 @@ class PolicyActor:
         hilbert_index = self.indexer.index(x, y) if self.config.hilbert_index_obs else None
         return env.build_observation(
             self.config, self.grid_map.free_mask, visited, (x, y),
-            reward_mask=self.grid_map.reward_mask, hilbert_index=hilbert_index,
-            curve_action=curve_action)
+            reward_mask=self.grid_map.reward_mask, other_agents=self.other_agents,
+            hilbert_index=hilbert_index, curve_action=curve_action)
 
     def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
         """Return the policy's action for the robot at `cell`."""
@@ -267,7 +270,8 @@ class Plan:
 
 
 def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: ActionSource, *,
-             horizon: int, stall_steps: int, resume: RollOutState = RollOutState()) -> Plan:
+             horizon: int, stall_steps: int, resume: RollOutState = RollOutState(),
+             blocked: Optional[np.ndarray] = None) -> Plan:
     """
     Roll the policy forward over a copy of `model` from `start_cell` for up to `horizon` moves.
 
@@ -275,7 +279,9 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     When `stall_steps` consecutive policy steps find no new cell, the plan takes the BFS route to
     the nearest unvisited cell and hands back to the policy (counted in `Plan.bfs_detours`). The
     roll-out ends early when every reachable free cell is visited. `resume` continues the state
-    of an earlier roll-out (the actor's pointer is set from it when it has one).
+    of an earlier roll-out (the actor's pointer is set from it when it has one). `blocked`
+    (bool [row, col]) cells count as obstacles for this roll-out (other robots' cells and
+    reservations, keep_apart); the start cell never is.
     """
     if horizon < 1:
         raise ValueError(f'horizon must be >= 1, got {horizon}')
@@ -285,6 +291,10 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     if not model.is_free(cell):
         raise ValueError(f'start_cell {cell.tolist()} is not a free cell of the map')
     model = model.copy()
+    if blocked is not None:
+        free = model.free_mask & ~np.asarray(blocked, dtype=bool)
+        free[cell[1], cell[0]] = True
+        model = CoverageModel(free_mask=free, visited=model.visited)
     model.mark(cell)
     stateful = hasattr(choose_action, 'pointer')
     if stateful and resume.pointer is not None:
@@ -409,6 +419,10 @@ def locate(point: np.ndarray, speed_mps: float, grid_map: GridMap, settle_radius
     return np.array([cx, cy], dtype=np.int64), bool(near or abs(speed_mps) < stop_speed_mps)
 
 
+# s, while other robots make every plan impossible, roll out again at most this often.
+WAIT_RETRY_S = 0.5
+
+
 @dataclass(frozen=True)
 class PlanUpdate:
     """A plan to publish and why it was made."""
@@ -436,6 +450,17 @@ class CoveragePlanner:
         self.settled = True
         self.bfs_detours = 0  # completion-guarantee detours in published plans, in total
         self.plans_published = 0
+        self.waiting_since: Optional[float] = None  # s, since a plan was due and none possible
+        self.last_attempt_s = -np.inf  # s, the latest roll-out
+
+    def waited_s(self, now_s: float) -> float:
+        """Return how long a due plan has been impossible (other robots in the way), else 0."""
+        return 0.0 if self.waiting_since is None else now_s - self.waiting_since
+
+    @property
+    def idle(self) -> bool:
+        """Tell whether the robot has no move left on a plan (none yet, or at its end)."""
+        return self.plan.progress >= len(self.plan.cells) - 1
 
     def observe_cell(self, cell: np.ndarray, settled: bool = True) -> None:
         """
@@ -459,9 +484,16 @@ class CoveragePlanner:
         """Tell whether the model has every free cell visited."""
         return self.model.unvisited == 0
 
-    def update(self, now_s: float) -> Optional[PlanUpdate]:
+    def update(self, now_s: float,
+               keep_apart: Optional[Constraints] = None) -> Optional[PlanUpdate]:
         """
         Return a new plan to publish at `now_s`, or None when the plan in force stands.
+
+        With `keep_apart` (keep_apart.plan_constraints) roll-outs avoid its blocked cells and
+        see the other robots; a plan in force whose cells ahead became blocked is replaced
+        ('blocked'), a robot that must yield gets a plan out of the way ('yield': the
+        roll-out, else keep_apart.yield_route), and a due plan that is impossible starts the
+        wait (`waited_s`) that makes the robot impatient.
 
         A periodic re-plan that only extends the plan in force is not published while the robot
         progresses along it (it keeps executing without a restart), but it restarts the period;
@@ -471,13 +503,33 @@ class CoveragePlanner:
         if self.cell is None or self.complete:
             return None
         reason = replan_reason(self.plan, self.cell, now_s, self.replan_period_s)
-        if reason is None or (reason in ('period', 'plan_done') and not self.settled):
+        blocked = None
+        if keep_apart is not None:
+            blocked = keep_apart.blocked
+            ahead = self.plan.remaining[1:]
+            if reason is None and len(ahead) and blocked[ahead[:, 1], ahead[:, 0]].any():
+                reason = 'blocked'
+            if reason is None and keep_apart.must_yield and self.idle:
+                reason = 'yield'
+            if hasattr(self.choose_action, 'other_agents'):
+                self.choose_action.other_agents = keep_apart.others
+        if reason is None or (reason in ('period', 'plan_done', 'blocked', 'yield')
+                              and not self.settled):
             return None
+        if self.waiting_since is not None and now_s - self.last_attempt_s < WAIT_RETRY_S:
+            return None  # other robots in the way: try again shortly, not on every odometry
+        self.last_attempt_s = now_s
         # Resume from where the robot really is along the plan in force.
         resume = self.plan.states[self.plan.progress] if self.plan.states else RollOutState()
         plan = roll_out(self.model, self.cell, self.choose_action, horizon=self.horizon,
-                        stall_steps=self.stall_steps, resume=resume)
+                        stall_steps=self.stall_steps, resume=resume, blocked=blocked)
+        if plan.moves == 0 and keep_apart is not None and keep_apart.must_yield:
+            route = yield_route(self.model.free_mask, blocked, self.cell)
+            plan = Plan(cells=np.vstack([self.cell[None, :], route]),
+                        states=(resume,) * (len(route) + 1))
         if plan.moves == 0:
+            if keep_apart is not None and self.waiting_since is None:
+                self.waiting_since = now_s
             return None
         if reason == 'period':
             if plans_agree(self.plan.remaining, plan.cells) and (
@@ -488,6 +540,7 @@ class CoveragePlanner:
             if plans_agree(self.plan.remaining, plan.cells):
                 reason = 'no_progress'  # stopped on the plan (a watchdog stop, say): resend
         self.plan = PlanInForce(cells=plan.cells, states=plan.states, progress=0, stamp_s=now_s)
+        self.waiting_since = None
         self.bfs_detours += plan.bfs_detours
         self.plans_published += 1
         return PlanUpdate(cells=plan.cells, reason=reason, bfs_detours=plan.bfs_detours)

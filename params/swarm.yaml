@@ -29,6 +29,11 @@
     odom_frame: 'odom'
     map_frame: 'map'
     max_odom_age_s: 0.5
+    keep_apart: true              # avoid other robots' cells and reservations (/swarm/poses)
+    reserve_moves: 3              # moves of another robot's plan that count as reserved
+    deadlock_timeout_s: 10.0      # s without a possible plan before lower indices give way
+    max_pose_age_s: 1.0           # s, older poses of other robots are ignored
+    clearance_m: 1.5              # m, also block cells this near another robot (2 m cells: none)
 
 /**/trajectory:
   ros__parameters:
@@ -64,6 +69,9 @@
     lease_keepalive_period_s: 1.0
     estop_keepalive_period_s: 0.5
     status_period_s: 1.0
+    min_separation_m: 1.5         # m centre to centre: hold when the way ahead comes closer
+    separation_lookahead_s: 2.0   # s of setpoints ahead checked against the other robots
+    max_pose_age_s: 1.0           # s, older /swarm/poses entries are ignored
 
 /**/kinematic_sim:
   ros__parameters:
@@ -106,3 +114,4 @@
     odom_frame: 'odom'
     max_odom_age_s: 0.5
     map_frame: 'map'
+    poses_period_s: 0.2           # s, /swarm/poses: every robot's latest pose (keep-apart)

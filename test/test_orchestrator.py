@@ -335,6 +335,7 @@ def test_cli_writes_json_with_the_design_keys_and_refuses_bad_input(tmp_path, mo
 GRAPH_TOPICS = {
     '/coverage/map': 'nav_msgs/msg/OccupancyGrid',
     '/coverage/stats': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/swarm/poses': 'nav_msgs/msg/Path',
     **{f'/robot_{i}/{topic}': kind for i in range(2) for topic, kind in (
         ('odom', 'nav_msgs/msg/Odometry'), ('ground_truth', 'nav_msgs/msg/Odometry'),
         ('waypoints', 'nav_msgs/msg/Path'), ('trajectory_path', 'nav_msgs/msg/Path'),

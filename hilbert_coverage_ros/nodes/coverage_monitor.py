@@ -18,6 +18,14 @@ Coverage monitor (one per swarm): robots' odometry -> `/coverage/map` and `/cove
 The map is a nav_msgs/OccupancyGrid in frame `map`: 100 obstacle, 0 free and not yet visited,
 50 visited (coverage_tracking). Odometry poses are read as map-frame positions: the simulated
 robots' `odom` frames coincide with `map` (REP 105 with an identity map -> odom transform).
+
+It also publishes `/swarm/poses` (keep_apart.SWARM_POSES_TOPIC), every robot's latest pose at
+`poses_period_s`, for the planners and bridges that keep the robots apart. One compact message
+at a few hertz rather than every robot subscribing to every other robot's 50 Hz odometry: with
+N robots that is N^2 high-rate subscriptions (under `--runtime ros` on a small machine each
+costs CPU in every process), where the monitor already receives each odometry once. Each pose
+keeps its odometry's stamp (0: none yet), so a reader can drop stale poses; a robot that
+stops reporting is not silently frozen in place.
 """
 
 from dataclasses import dataclass
@@ -26,6 +34,7 @@ from typing import Any
 
 from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import CoverageStats, CoverageTracker
+from hilbert_coverage_ros.keep_apart import SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
     MIN_TIME_S, now_ns, NS_PER_S)
@@ -50,6 +59,8 @@ class CoverageMonitorParams(MapParams):
     max_odom_age_s: float = param(0.5, 's, older odometry is rejected as stale',
                                   lo=0.0, hi=MAX_TIME_S)
     map_frame: str = param('map', 'frame of the published coverage map')
+    poses_period_s: float = param(0.2, "s, period of /swarm/poses (every robot's latest pose)",
+                                  lo=MIN_TIME_S, hi=MAX_TIME_S)
 
 
 def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str) -> list:
@@ -89,6 +100,10 @@ class CoverageMonitorNode:
                 msgs.Odometry, f'/{name}/odom',
                 guarded(node, f'/{name}/odom', self._odom_callback(robot)), qos.SENSOR)
         node.create_timer(p.publish_period_s, guarded(node, 'publish', self.publish))
+        # Latest (x, y, theta, stamp_ns) per robot; stamp 0 until its first odometry.
+        self.poses = [(0.0, 0.0, 0.0, 0)] * p.robots
+        self.poses_pub = node.create_publisher(msgs.Path, SWARM_POSES_TOPIC, qos.STREAM)
+        node.create_timer(p.poses_period_s, guarded(node, 'poses', self.publish_poses))
         self.announced_covered = False
 
     def _odom_callback(self, robot: int):
@@ -107,6 +122,16 @@ class CoverageMonitorNode:
         cell = grid.point_to_cell(np.array([[state.x, state.y]]), self.map.resolution,
                                   self.map.origin)[0]
         self.tracker.observe(robot, cell, state.stamp_ns / NS_PER_S)
+        self.poses[robot] = (state.x, state.y, state.theta, state.stamp_ns)
+
+    def publish_poses(self) -> None:
+        """Publish every robot's latest pose, each stamped with its odometry's stamp."""
+        frame = self.params.map_frame
+        poses = [msgs.pose_stamped(x, y, theta, frame, stamp)
+                 for x, y, theta, stamp in self.poses]
+        self.poses_pub.publish(msgs.make('nav_msgs/msg/Path',
+                                         header=msgs.header(now_ns(self.node), frame),
+                                         poses=poses))
 
     def publish(self) -> None:
         """Publish the coverage map and the stats."""

@@ -19,15 +19,25 @@ Odometry poses are read as map-frame positions: the simulated robots' `odom` fra
 `map` (REP 105 with an identity map -> odom transform). Re-planning is driven by odometry: on the
 first pose, when the robot leaves the plan, when it reaches the plan's end, and every
 `replan_period_s` (see planning.CoveragePlanner).
+
+Keeping apart (`keep_apart`, for a robot in a numbered namespace such as /robot_3): the planner
+reads the other robots' poses from the monitor's `/swarm/poses` (a few hertz, one message for the
+swarm) and their plans from their own `waypoints` (latched, published only when they re-plan:
+cheap to subscribe to), never plans into a cell another robot occupies or has reserved (its next
+`reserve_moves` cells), shows the others to the policy in its agents channel, and breaks
+deadlocks by robot index after `deadlock_timeout_s` (keep_apart.plan_constraints).
 """
 
 from dataclasses import dataclass
 import sys
-from typing import Any
+from typing import Any, Optional
 
 from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros.keep_apart import (
+    clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
+    reserved_cells, swarm_member, SWARM_POSES_TOPIC)
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
@@ -67,6 +77,19 @@ class PlannerParams(MapParams):
     map_frame: str = param('map', 'frame of the waypoints and of /coverage/map')
     max_odom_age_s: float = param(0.5, 's, older odometry is rejected as stale',
                                   lo=0.0, hi=MAX_TIME_S)
+    keep_apart: bool = param(True, "avoid the other robots' cells and reservations "
+                                   '(/swarm/poses and their waypoints)')
+    reserve_moves: int = param(3, "moves of another robot's plan ahead of it that count as "
+                                  'reserved', lo=0, hi=MAX_PLAN_CELLS)
+    deadlock_timeout_s: float = param(
+        10.0, 's without a possible plan before robots of lower index give way',
+        lo=MIN_TIME_S, hi=MAX_TIME_S)
+    max_pose_age_s: float = param(1.0, 's, older poses of other robots are ignored',
+                                  lo=0.0, hi=MAX_TIME_S)
+    clearance_m: float = param(
+        MIN_SEPARATION_M, "m, cells whose centres lie closer than this to another robot's cell "
+        'or reservation are blocked too (with 2 m cells: none; keep it the bridge '
+        'min_separation_m)', lo=0.0, hi=100.0)
 
 
 class PlannerNode:
@@ -88,6 +111,19 @@ class PlannerNode:
             node.create_subscription(msgs.OccupancyGrid, COVERAGE_TOPIC,
                                      guarded(node, COVERAGE_TOPIC, self.on_coverage), qos.LATCHED)
         self.announced_complete = False
+        self.position = np.zeros(2)  # m, latest odometry
+        self.stopped = False
+        # Keeping apart: robot index -> latest pose (x, y, stamp_ns) and plan cells.
+        self.member = swarm_member(node.get_namespace()) if p.keep_apart else None
+        self.neighbour_poses: dict = {}
+        self.neighbour_plans: dict = {}
+        self._constraints: tuple = (None, None)  # (inputs, Constraints) of the latest call
+        self._inputs_version = 0
+        self.clearance = clearance_offsets(p.clearance_m, self.map.resolution)
+        if self.member is not None:
+            node.create_subscription(msgs.Path, SWARM_POSES_TOPIC,
+                                     guarded(node, SWARM_POSES_TOPIC, self.on_swarm_poses),
+                                     qos.SENSOR)
         node.get_logger().info(
             f'policy {p.policy!r} on a {self.map.width}x{self.map.height} map of '
             f'{self.map.resolution} m cells, {len(indexer)} free')
@@ -103,7 +139,61 @@ class PlannerNode:
         cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
                                self.map, p.settle_radius_m, p.stop_speed_mps)
         self.planner.observe_cell(cell, settled)
+        self.position = np.array([state.x, state.y])
+        self.stopped = float(np.hypot(state.vx, state.vy)) < p.stop_speed_mps
         self.publish_plan(now)
+
+    def on_swarm_poses(self, msg: Any) -> None:
+        """Keep the other robots' poses; subscribe to the plans of robots not seen before."""
+        points, stamps = msgs.stamped_points_from_path(msg)
+        check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.map_frame)
+        prefix, own = self.member
+        for index, (point, stamp) in enumerate(zip(points.tolist(), stamps.tolist(), strict=True)):
+            if index == own:
+                continue
+            if index not in self.neighbour_plans:
+                self.neighbour_plans[index] = np.zeros((0, 2), dtype=np.int64)
+                topic = f'{prefix}{index}/waypoints'
+                self.node.create_subscription(msgs.Path, topic, guarded(
+                    self.node, topic, self._plan_callback(index)), qos.PLAN)
+            check_position(SWARM_POSES_TOPIC, *point)
+            self.neighbour_poses[index] = (point[0], point[1], stamp)
+        self._inputs_version += 1
+
+    def _plan_callback(self, index: int):
+        def on_plan(msg: Any) -> None:
+            points, frame_id, _ = msgs.points_from_path(msg)
+            check_frame(f'robot {index} waypoints', frame_id, self.params.map_frame)
+            self.neighbour_plans[index] = grid.point_to_cell(points, self.map.resolution,
+                                                             self.map.origin)
+            self._inputs_version += 1
+        return on_plan
+
+    def keep_apart(self, now: int) -> Optional[Constraints]:
+        """Return where the robot may plan (keep_apart.plan_constraints), None when off."""
+        if self.member is None or self.planner.cell is None:
+            return None
+        p = self.params
+        waited = self.planner.waited_s(now / NS_PER_S)
+        key = (self._inputs_version, tuple(self.planner.cell.tolist()), self.planner.idle,
+               waited >= p.deadlock_timeout_s, now // round(p.max_pose_age_s * NS_PER_S + 1))
+        if self._constraints[0] == key:
+            return self._constraints[1]
+        fresh = [(i, x, y) for i, (x, y, stamp) in sorted(self.neighbour_poses.items())
+                 if stamp > 0 and now - stamp <= p.max_pose_age_s * NS_PER_S]
+        neighbours = []
+        if fresh:
+            cells = grid.point_to_cell(np.array([[x, y] for _, x, y in fresh]),
+                                       self.map.resolution, self.map.origin)
+            for (index, _, _), cell in zip(fresh, cells, strict=True):
+                neighbours.append(Neighbour(index, cell, reserved_cells(
+                    self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
+        constraints = plan_constraints(
+            self.map.free_mask.shape, self.member[1], self.planner.cell, neighbours,
+            waited_s=waited, deadlock_timeout_s=p.deadlock_timeout_s, idle=self.planner.idle,
+            offsets=self.clearance)
+        self._constraints = (key, constraints)
+        return constraints
 
     def on_coverage(self, msg: Any) -> None:
         """Merge the swarm's coverage map into the grid model."""
@@ -121,7 +211,7 @@ class PlannerNode:
 
     def publish_plan(self, now: int) -> None:
         """Publish the planner's new plan, if any, as cell centres in the map frame."""
-        update = self.planner.update(now / NS_PER_S)
+        update = self.planner.update(now / NS_PER_S, self.keep_apart(now))
         logger = self.node.get_logger()
         if update is None:
             if self.planner.complete and not self.announced_complete:
@@ -133,6 +223,10 @@ class PlannerNode:
                         f'nearest unvisited cell ({update.bfs_detours} in this plan, '
                         f'{self.planner.bfs_detours} so far)')
         points = grid.cell_to_point(update.cells, self.map.resolution, self.map.origin)
+        if self.stopped and np.hypot(*(points[0] - self.position)) > self.params.settle_radius_m:
+            # Held off its cell centre (the bridge keeps robots apart): start where it stands,
+            # or the bridge would refuse a trajectory that begins away from the robot.
+            points[0] = self.position
         self.waypoints_pub.publish(msgs.path_from_points(points, frame_id=self.params.map_frame,
                                                          stamp_ns=now))
         logger.debug(f'plan {self.planner.plans_published} ({update.reason}): '

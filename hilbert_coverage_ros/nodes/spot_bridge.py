@@ -25,6 +25,15 @@ identity map -> odom transform). A trajectory must start where the odometry says
 because an approach the bridge invents is a motion no planner checked. Time sync, lease and
 E-Stop keep-alives run on timers; `status` reports them with the watchdog, the keep-out zones
 and the last command as diagnostic_msgs/DiagnosticArray.
+
+Keeping apart: a bridge in a numbered namespace (/robot_3) reads the other robots' poses from the
+monitor's `/swarm/poses` (a few hertz, one message for the whole swarm, rather than every other
+robot's 50 Hz odometry) and holds its robot, a stop, when its next `separation_lookahead_s` of
+setpoints would bring it within `min_separation_m` of another robot (and closer than it is:
+moving away is never held, keep_apart.separation_conflict). It resumes the held trajectory from
+where the robot stopped once the way is clear, re-gated like any command; `status` reports the
+hold (`spot_bridge/separation`). Poses older than `max_pose_age_s` count as no robot there:
+the planners' reservations, not this check, keep robots apart when the monitor is gone.
 """
 
 from dataclasses import dataclass
@@ -33,6 +42,8 @@ import os
 import sys
 from typing import Any, Optional
 
+from hilbert_coverage_ros import keep_apart
+from hilbert_coverage_ros.keep_apart import swarm_member, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
@@ -90,6 +101,14 @@ class SpotBridgeParams:
         lo=MIN_TIME_S, hi=MAX_TIME_S)
     status_period_s: float = param(1.0, 's, period of the status diagnostics',
                                    lo=MIN_TIME_S, hi=MAX_TIME_S)
+    min_separation_m: float = param(
+        keep_apart.MIN_SEPARATION_M, 'm, centre to centre: hold the robot when its next '
+        'setpoints come this close to another robot (Spot is 1.1 m x 0.5 m); 0 turns the check '
+        'off', lo=0.0, hi=100.0)
+    separation_lookahead_s: float = param(2.0, 's of setpoints ahead checked for separation',
+                                          lo=MIN_TIME_S, hi=MAX_TIME_S)
+    max_pose_age_s: float = param(1.0, 's, older /swarm/poses entries are ignored',
+                                  lo=0.0, hi=MAX_TIME_S)
 
     def __post_init__(self) -> None:
         """Refuse values the bridge cannot run with (zones are parsed here too)."""
@@ -270,6 +289,18 @@ class SpotBridgeNode:
         self.last_command = 'none'
         self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
                        'start_offset_drops': 0, 'stops_sent': 0}
+        # Keeping apart: the trajectory in force (timed poses, reference s) and the hold on it.
+        self.active: Optional[tuple] = None
+        self.held_at: Optional[float] = None  # s since the reference when the hold began
+        self.hold_reason = ''
+        self.holds = 0
+        self.others = np.zeros((0, 2))  # m, the other robots' fresh positions
+        self.other_names: list = []
+        self.member = swarm_member(node.get_namespace()) if p.min_separation_m > 0 else None
+        if self.member is not None:
+            node.create_subscription(msgs.Path, SWARM_POSES_TOPIC,
+                                     guarded(node, SWARM_POSES_TOPIC, self.on_swarm_poses),
+                                     qos.SENSOR)
 
     def now_s(self) -> float:
         """Return the node clock in seconds."""
@@ -289,16 +320,90 @@ class SpotBridgeNode:
             self.counts['start_offset_drops'] += isinstance(exc, safety.StartOffsetError)
             self.last_command = f'dropped: {exc}'
             raise
-        result = self.sdk.send_se2_trajectory(poses, setpoints.reference_ns / NS_PER_S,
-                                              p.command_frame)
+        self.active, self.held_at = (poses, setpoints.reference_ns / NS_PER_S), None
+        if self.separation_hold(now):
+            return
+        self.send(poses, setpoints.reference_ns / NS_PER_S, now)
+
+    def send(self, poses: np.ndarray, reference_s: float, now: float) -> None:
+        """Command gated timed poses through the SDK (Rejected when it refuses them)."""
+        result = self.sdk.send_se2_trajectory(poses, reference_s, self.params.command_frame)
         self.last_command = f'{"sent" if result.accepted else "refused"}: {result.message}'
         if not result.accepted:
             self.counts['commands_dropped'] += 1
             raise Rejected(f'trajectory: the SDK refused it: {result.message}')
         self.counts['commands_sent'] += 1
-        self.watchdog.feed_setpoints(now, setpoints.reference_ns / NS_PER_S + poses[-1, 0])
+        self.watchdog.feed_setpoints(now, reference_s + poses[-1, 0])
+        self.active = (poses, reference_s)
         self.executing = True
         self.stopped_for = None
+
+    def on_swarm_poses(self, msg: Any) -> None:
+        """Keep the other robots' fresh positions."""
+        points, stamps = msgs.stamped_points_from_path(msg)
+        check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.trajectory_frame)
+        now = now_ns(self.node)
+        fresh = (stamps > 0) & (now - stamps <= self.params.max_pose_age_s * NS_PER_S)
+        fresh[np.arange(len(fresh)) == self.member[1]] = False
+        self.others = points[fresh]
+        self.other_names = [f'{self.member[0].lstrip("/")}{i}' for i in np.flatnonzero(fresh)]
+
+    def separation_hold(self, now: float) -> bool:
+        """
+        Hold the robot if the trajectory in force closes in on another robot; True when held.
+
+        A robot executing it is stopped once; a new trajectory that would close in is kept, not
+        sent. Both resume in on_control once the way is clear.
+        """
+        if self.member is None or self.active is None or self.pose is None:
+            return False
+        poses, reference = self.active
+        ahead = keep_apart.setpoints_ahead(poses, now - reference,
+                                           self.params.separation_lookahead_s)
+        conflict = keep_apart.separation_conflict(
+            np.array([self.pose.x, self.pose.y]), ahead, self.others, self.params.min_separation_m)
+        if conflict is None:
+            return False
+        k, distance = conflict
+        self.hold_reason = f'{self.other_names[k]} {distance:.2f} m away, on the way ahead'
+        self.held_at = now - reference
+        self.holds += 1
+        if self.executing:
+            self.sdk.stop()
+            self.executing = False
+            self.counts['stops_sent'] += 1
+        self.last_command = f'hold: {self.hold_reason}'
+        self.node.get_logger().info(f'separation: hold, {self.hold_reason}')
+        return True
+
+    def resume(self, now: float) -> None:
+        """Resume a held trajectory from where the robot stopped, once the way is clear."""
+        poses, reference = self.active
+        start = keep_apart.resume_index(poses, np.array([self.pose.x, self.pose.y]),
+                                        self.held_at)
+        rest = poses[start:].copy()
+        rest[:, 0] -= rest[0, 0]
+        ahead = keep_apart.setpoints_ahead(rest, 0.0, self.params.separation_lookahead_s)
+        if keep_apart.separation_conflict(np.array([self.pose.x, self.pose.y]), ahead,
+                                          self.others, self.params.min_separation_m):
+            return
+        p = self.params
+        self.held_at = None
+        if len(rest) < 2:  # nothing left to drive: the hold ended the trajectory
+            self.active = None
+            return
+        try:
+            rest = safety.gate_command(rest, p.command_frame, self.zones, v_max=p.max_speed_mps,
+                                       omega_max=p.max_turn_rate_radps,
+                                       start=(0.0, self.pose.x, self.pose.y),
+                                       max_start_offset_m=p.max_start_offset_m)
+        except ValueError as exc:  # the robot stays stopped; its planner re-plans
+            self.active = None
+            self.counts['commands_dropped'] += 1
+            self.last_command = f'dropped: resuming after a hold: {exc}'
+            raise
+        self.node.get_logger().info('separation: clear, resuming')
+        self.send(rest, now, now)
 
     def on_odom(self, msg: Any) -> None:
         """Feed the watchdog and the SDK's robot state with a fresh odometry sample."""
@@ -323,6 +428,11 @@ class SpotBridgeNode:
             self.counts['stops_sent'] += 1
             self.last_command = f'stop: {reason}'
             self.node.get_logger().warning(f'watchdog: {reason}: stop sent')
+        if reason is None or reason.startswith('setpoints'):
+            if self.held_at is not None:
+                self.resume(now)
+            elif self.executing:
+                self.separation_hold(now)
         self.sdk.update(now)
 
     def close(self) -> None:
@@ -382,6 +492,13 @@ class SpotBridgeNode:
                         'stopped': 'true' if self.stopped_for else 'false'}},
             {'name': 'spot_bridge/keep_out', 'level': 'OK', 'message': f'{len(self.zones)} zones',
              'values': {'zones': len(self.zones), 'drops': self.counts['keep_out_drops']}},
+            {'name': 'spot_bridge/separation',
+             'level': 'OK' if self.held_at is None else 'WARN',
+             'message': ('off' if self.member is None else 'clear' if self.held_at is None
+                         else f'holding: {self.hold_reason}'),
+             'values': {'min_separation_m': float(self.params.min_separation_m),
+                        'holding': 'true' if self.held_at is not None else 'false',
+                        'holds': self.holds, 'robots_seen': len(self.others)}},
             {'name': 'spot_bridge/last_command', 'level': 'OK', 'message': self.last_command,
              'values': dict(self.counts)},
         ]

@@ -409,6 +409,13 @@ def points_from_path(msg: Any) -> tuple[np.ndarray, str, int]:
     return pts, str(msg.header.frame_id), time_to_ns(msg.header.stamp)
 
 
+def stamped_points_from_path(msg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Return (points (N, 2) m, stamps (N,) int ns) of a Path's poses, each its own header's."""
+    pts, _, _ = points_from_path(msg)
+    stamps = np.array([time_to_ns(p.header.stamp) for p in msg.poses], dtype=np.int64)
+    return pts, stamps
+
+
 def thetas_from_path(msg: Any) -> np.ndarray:
     """Return the yaw (rad) of every pose of a nav_msgs/Path."""
     return np.array([quaternion_to_yaw(p.pose.orientation) for p in msg.poses], dtype=np.float64)
