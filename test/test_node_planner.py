@@ -250,3 +250,41 @@ def test_the_plan_follows_each_shipped_policy(name):
 def test_main_runs_the_node_under_rclpy(run_main):
     calls, code = run_main(node_module)
     assert calls == [(node_module.PlannerNode, 'planner')] and code == 2
+
+
+def test_never_plans_into_a_cell_another_robot_occupies_or_reserved(monkeypatch):
+    seen = []
+    act = EastThenNorthPolicy.act
+    monkeypatch.setattr(EastThenNorthPolicy, 'act',
+                        lambda self, obs: (seen.append(np.array(obs)), act(self, obs))[1])
+    graph = Graph(monkeypatch)
+    poses = graph.probe.create_publisher(msgs.Path, '/swarm/poses', 10)
+    robot_2_plan = graph.probe.create_publisher(msgs.Path, '/robot_2/waypoints', 10)
+    now = graph.executor.now_ns
+    where = ((1.0, 1.0), (5.0, 1.0), (7.0, 5.0))
+    poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'), poses=[
+        msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in where]))
+    graph.executor.spin_for(0.02)  # robot_1 stands in cell (2, 0), robot_2 in (3, 2) ...
+    robot_2_plan.publish(msgs.path_from_points(  # ... and will move to (3, 1), (2, 1), (1, 1)
+        grid.cell_to_point(np.array([[3, 2], [3, 1], [2, 1], [1, 1], [1, 2]]), 2.0),
+        stamp_ns=now))
+    graph.executor.spin_for(0.02)
+    graph.at_cell(0, 0)
+    cells = graph.plan_cells()
+    assert cells[0] == [0, 0] and len(cells) > 1
+    assert not {(2, 0), (3, 2), (3, 1), (2, 1), (1, 1)} & set(map(tuple, cells)), cells
+    # The policy saw robot_1 in its agents channel: two cells east of the window centre.
+    view = EastThenNorthPolicy.observation_spec['grid_size']
+    window = seen[0].reshape(-1)[:4 * view * view].reshape(4, view, view)
+    assert window[2, view // 2, view // 2 + 2] == 1.0 and window[2].sum() >= 1.0
+
+
+def test_keep_apart_off_plans_as_before(monkeypatch):
+    graph = Graph(monkeypatch, keep_apart=False)
+    poses = graph.probe.create_publisher(msgs.Path, '/swarm/poses', 10)
+    now = graph.executor.now_ns
+    poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'), poses=[
+        msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in ((1.0, 1.0), (5.0, 1.0))]))
+    graph.executor.spin_for(0.02)
+    graph.at_cell(0, 0)
+    assert graph.plan_cells() == [[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]]

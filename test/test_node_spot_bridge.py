@@ -346,3 +346,69 @@ def test_a_real_spot_needs_a_hostname_and_credentials(monkeypatch):
 def test_main_runs_the_node_under_rclpy(run_main):
     calls, code = run_main(node_module)
     assert calls == [(node_module.SpotBridgeNode, 'spot_bridge')] and code == 2
+
+
+def swarm_poses(graph, *others):
+    """Publish /swarm/poses: robot_0 (the bridge's own robot) at (1, 1), then `others`."""
+    now = graph.executor.now_ns
+    poses = [msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in [(1.0, 1.0), *others]]
+    graph.poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'),
+                                  poses=poses))
+
+
+def keep_apart_graph(**overrides):
+    graph = Graph(**overrides)
+    graph.poses = graph.probe.create_publisher(msgs.Path, '/swarm/poses', 10)
+    return graph
+
+
+def test_a_trajectory_toward_another_robot_is_held_and_resumed_once_clear():
+    graph = keep_apart_graph()
+    graph.executor.spin_for(0.1)
+    swarm_poses(graph, (2.4, 1.0))  # robot_1 stands 1.4 m ahead on the way
+    graph.executor.spin_for(0.05)
+    graph.send(graph.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    graph.executor.spin_for(1.0)
+    assert graph.commands == []  # held: never sent
+    separation = graph.statuses()['spot_bridge/separation']
+    assert separation['level'] == 1 and 'holding: robot_1' in separation['message']
+    swarm_poses(graph, (2.4, 8.0))  # robot_1 moved off
+    graph.executor.spin_for(1.0)
+    assert len(graph.commands) == 1 and graph.stops() == []
+    resumed = msgs.se2_from_trajectory(graph.commands[0])
+    assert np.hypot(resumed.x[0] - 1.0, resumed.y[0] - 1.0) < 0.1  # from where it stands
+    assert graph.statuses()['spot_bridge/separation']['message'] == 'clear'
+    assert graph.statuses()['spot_bridge/separation']['values']['holds'] == '1'
+
+
+def test_a_robot_executing_is_stopped_when_another_comes_in_the_way():
+    graph = keep_apart_graph()
+    graph.executor.spin_for(0.1)
+    swarm_poses(graph, (9.0, 9.0))
+    graph.send(graph.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    graph.executor.spin_for(0.5)
+    assert len(graph.commands) == 1 and graph.stops() == []
+    swarm_poses(graph, (2.2, 1.2))  # robot_1 steps in front
+    graph.executor.spin_for(0.5)
+    assert len(graph.stops()) == 1
+    swarm_poses(graph, (1.0, 5.0))
+    graph.executor.spin_for(0.5)
+    assert len(graph.commands) == 3 and len(graph.stops()) == 1  # sent, stop, resumed
+
+
+def test_moving_away_stale_poses_and_a_zero_separation_never_hold():
+    graph = keep_apart_graph()
+    graph.executor.spin_for(0.1)
+    swarm_poses(graph, (2.0, 1.0))  # 1 m behind the way west: too close, but moving away
+    graph.send(graph.plan([[1.0, 1.0], [-3.0, 1.0]])[1])
+    assert len(graph.commands) == 1
+    graph.executor.spin_for(2.0)  # the pose goes stale: not a robot there any more
+    graph.send(graph.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    assert len(graph.commands) == 2
+    off = keep_apart_graph(min_separation_m=0.0)
+    off.executor.spin_for(0.1)
+    swarm_poses(off, (2.4, 1.0))
+    off.send(off.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    assert len(off.commands) == 1
+    off.executor.spin_for(1.0)
+    assert off.statuses()['spot_bridge/separation']['message'] == 'off'

@@ -384,3 +384,22 @@ def test_start_cells_follow_the_hilbert_order_and_are_distinct():
     assert cells.tolist() == order[[0, 5, 10]].tolist()
     with pytest.raises(ValueError, match='only 15 free cells'):
         orchestrator.start_cells(free, 16)
+
+
+def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
+    from hilbert_coverage_ros.fidelity import ground_truth_tracks
+    from hilbert_coverage_ros.keep_apart import min_pairwise_distance
+
+    # Nearest-frontier robots on an open 4 x 4 map of 2 m cells drive through each other
+    # without keeping apart (0.01 m measured); with it they keep >= 1.2 m and still cover.
+    off = {'/**/planner': {'keep_apart': False}, '/**/spot_bridge': {'min_separation_m': 0.0}}
+    distances = []
+    for name, extra in (('off', off), ('on', {})):
+        cfg = SwarmConfig(robots=2, params_file=orchestrator.default_params_file(),
+                          max_sim_time_s=300.0, bag=tmp_path / name, grid_width=4,
+                          grid_height=4, density=0.0, policy='baseline:frontier', extra=extra)
+        result, _ = run_sim(cfg)
+        assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
+        distances.append(min_pairwise_distance(
+            list(ground_truth_tracks(str(tmp_path / name)).values()))[0])
+    assert distances[0] < 1.2 <= distances[1], distances
