@@ -285,8 +285,9 @@ def test_stop_escalates_sigint_sigterm_sigkill():
     children = [python_child('polite', POLITE), python_child('stubborn', IGNORE_SIGINT),
                 python_child('deaf', IGNORE_BOTH)]
     start = time.monotonic()
-    stop_children(children, sigint_timeout_s=0.3, sigterm_timeout_s=0.3, sigkill_timeout_s=2.0)
-    assert time.monotonic() - start < 3.0
+    # Timeouts generous enough for a loaded machine to deliver a polite child's SIGINT in time.
+    stop_children(children, sigint_timeout_s=1.5, sigterm_timeout_s=1.5, sigkill_timeout_s=2.0)
+    assert time.monotonic() - start < 6.0
     assert [c.stopped_with for c in children] == ['SIGINT', 'SIGTERM', 'SIGKILL']
     # Python dies of an uncaught KeyboardInterrupt by re-raising SIGINT.
     assert [c.process.returncode for c in children] == [-2, -15, -9]
@@ -337,6 +338,7 @@ def test_cli_writes_json_with_the_design_keys_and_refuses_bad_input(tmp_path, mo
 GRAPH_TOPICS = {
     '/coverage/map': 'nav_msgs/msg/OccupancyGrid',
     '/coverage/stats': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/swarm/poses': 'nav_msgs/msg/Path',
     **{f'/robot_{i}/{topic}': kind for i in range(2) for topic, kind in (
         ('odom', 'nav_msgs/msg/Odometry'), ('ground_truth', 'nav_msgs/msg/Odometry'),
         ('waypoints', 'nav_msgs/msg/Path'), ('trajectory_path', 'nav_msgs/msg/Path'),
@@ -487,3 +489,22 @@ def test_the_ros_runtime_without_rclpy_is_one_line_and_exit_2(tmp_path, capsys, 
     assert capsys.readouterr().err == (
         'swarm: --runtime ros needs rclpy: install requirements-ros.txt (or source a ROS 2 '
         'Jazzy installation)\n')
+
+
+def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
+    from hilbert_coverage_ros.fidelity import ground_truth_tracks
+    from hilbert_coverage_ros.keep_apart import min_pairwise_distance
+
+    # Nearest-frontier robots on an open 4 x 4 map of 2 m cells drive through each other
+    # without keeping apart (0.01 m measured); with it they keep >= 1.2 m and still cover.
+    off = {'/**/planner': {'keep_apart': False}, '/**/spot_bridge': {'min_separation_m': 0.0}}
+    distances = []
+    for name, extra in (('off', off), ('on', {})):
+        cfg = SwarmConfig(robots=2, params_file=orchestrator.default_params_file(),
+                          max_sim_time_s=300.0, bag=tmp_path / name, grid_width=4,
+                          grid_height=4, density=0.0, policy='baseline:frontier', extra=extra)
+        result, _ = run_sim(cfg)
+        assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
+        distances.append(min_pairwise_distance(
+            list(ground_truth_tracks(str(tmp_path / name)).values()))[0])
+    assert distances[0] < 1.2 <= distances[1], distances

@@ -233,6 +233,9 @@ def test_the_bridge_stops_the_robot_and_returns_the_lease_on_sigterm(domain):
             assert spin_until(
                 executor, lambda: node.count_publishers('/robot_0/sdk/se2_trajectory') == 1, 60)
             assert not commands  # nothing commanded before the stop
+            # The probe saw the bridge's writer; give the bridge's side of the match a moment
+            # too (its stop is only waited for by subscribers it has matched).
+            spin_until(executor, lambda: False, 1.0)
             bridge.send_signal(signal.SIGTERM)
             assert spin_until(executor, lambda: bool(commands), 30)
         _, err = bridge.communicate(timeout=30)
