@@ -18,6 +18,8 @@
     map_cell_size_m: 2.0          # m, a Spot-sized cell (the paper's hardware grid)
     map_origin_x_m: 0.0
     map_origin_y_m: 0.0
+    keep_out_zones: ''            # map frame, the bridge's format and string: their
+    keep_out_margin_m: 0.3        # cells are not coverage targets (swarm --keep-out)
     policy: 'hppo_dir'            # shipped policy (policies/<name>.*) or 'baseline:<name>'
     policy_seed: 0
     horizon_cells: 24             # moves per plan: the whole 25-cell tour at once
@@ -100,6 +102,8 @@
     map_cell_size_m: 2.0
     map_origin_x_m: 0.0
     map_origin_y_m: 0.0
+    keep_out_zones: ''
+    keep_out_margin_m: 0.3
     robots: 1
     robot_prefix: 'robot_'
     publish_period_s: 1.0

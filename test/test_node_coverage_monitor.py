@@ -89,6 +89,25 @@ def test_obstacles_are_marked_in_the_map():
     assert (grid.data == OBSTACLE).sum() > 0
 
 
+def test_the_ratio_is_over_the_cells_outside_the_keep_out_zones():
+    # Cell (1, 1) is [1, 3] x [2, 4] m (origin x = -1 m): the zone covers part of it.
+    graph = Graph(keep_out_zones='1.5 2.5 2.5 3.5')
+    graph.at(0, 0.0, 1.0)  # (0, 0)
+    graph.at(0, 0.0, 3.0)  # (0, 1)
+    graph.at(1, 2.0, 1.0)  # (1, 0)
+    graph.executor.spin_for(0.5)
+    grid = msgs.grid_from_occupancy(graph.maps[-1])
+    assert grid.data[1, 1] == OBSTACLE and (grid.data == OBSTACLE).sum() == 1
+    values = graph.swarm_values()
+    assert values['free_cells'] == '5' and float(values['coverage_ratio']) == pytest.approx(3 / 5)
+    graph.at(1, 4.0, 1.0)  # (2, 0)
+    graph.at(1, 4.0, 3.0)  # (2, 1): every coverable cell
+    graph.executor.spin_for(0.5)
+    values = graph.swarm_values()
+    assert values['covered'] == 'true' and float(values['coverage_ratio']) == 1.0
+    assert graph.logged('INFO', 'covered all 5 free cells')
+
+
 def test_bad_odometry_is_rejected_and_not_counted():
     graph = Graph()
     graph.at(0, 0.0, 1.0, frame_id='map_wrong')

@@ -23,6 +23,7 @@ from hilbert_coverage_ros.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
 from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.spot import safety
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -139,6 +140,31 @@ def test_no_plan_once_everything_is_covered(monkeypatch):
     graph.at_cell(1, 1)
     assert graph.plans == []
     assert graph.logged('INFO', 'no more plans')
+
+
+def test_plans_go_around_a_keep_out_zone_and_cover_the_rest(monkeypatch):
+    zone = '4.2 0.0 5.5 3.0'  # inside cells (2, 0) and (2, 1) of the 4 x 3 map of 2 m cells
+    graph = Graph(monkeypatch, keep_out_zones=zone, keep_out_margin_m=0.3)
+    zones = safety.parse_keep_out_zones(zone, 0.3)
+    cell = (0, 0)
+    for _ in range(20):  # follow each plan to its end, settled there
+        graph.at_cell(*cell)
+        if graph.under_test.planner.complete:
+            break
+        cells = graph.plan_cells()
+        for x, y in cells[1:]:
+            graph.at_cell(x, y, speed=0.8)
+        cell = tuple(cells[-1])
+    assert graph.under_test.planner.complete
+    assert graph.logged('INFO', '10 free')
+    for plan in graph.plans:
+        points, _, _ = msgs.points_from_path(plan)
+        cells = grid.point_to_cell(points, 2.0).tolist()
+        assert [2, 0] not in cells and [2, 1] not in cells
+        # The bridge's own check: no waypoint and no segment between two enters the zone.
+        assert safety.keep_out_violation(points, zones) is None
+    # The policy sees the zone as an obstacle: east of (1, 0) is closed, so it turns north.
+    assert graph.plan_cells(0)[:3] == [[0, 0], [1, 0], [1, 1]]
 
 
 def test_bad_messages_are_rejected_and_never_reach_the_robot(monkeypatch):

@@ -83,3 +83,13 @@ def test_spot_file_is_the_papers_hardware_scenario():
     assert 0.8 <= limits['omega_max_radps'] <= 1.0 and 0.4 <= limits['a_max_mps2'] <= 0.6
     assert limits['corner'] == 'stop' and limits['heading_step_deg'] == 30.0  # 30-degree turns
     assert load_ros2_params_yaml(PARAMS / 'spot_5x5.yaml', '/coverage_monitor')['robots'] == 1
+
+
+@pytest.mark.parametrize('name', FILES)
+def test_the_map_and_every_guard_read_one_keep_out_string(name):
+    # The planners and the monitor cover what the bridges and the simulators let the robot enter.
+    keys = ('keep_out_zones', 'keep_out_margin_m')
+    values = {fqn: tuple(load_ros2_params_yaml(PARAMS / name, fqn)[key] for key in keys)
+              for fqn in ('/robot_0/planner', '/coverage_monitor', '/robot_0/spot_bridge',
+                          '/robot_0/kinematic_sim')}
+    assert len(set(values.values())) == 1, values

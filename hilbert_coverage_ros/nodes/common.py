@@ -20,8 +20,9 @@ import functools
 import math
 from typing import Any
 
-from hilbert_coverage_ros import grid
+from hilbert_coverage_ros import grid, keep_out
 from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
+from hilbert_coverage_ros.spot import safety
 
 NS_PER_S = 1_000_000_000
 
@@ -120,24 +121,44 @@ class MapParams:
     map_origin_y_m: float = param(
         0.0, 'm, generated map: map-frame y of the corner of cell (0, 0) (within 1000 km)',
         lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
+    keep_out_zones: str = param(
+        '', "keep-out rectangles in the map frame, metres: 'x_min y_min x_max y_max; ...', "
+        "spot_bridge's format (give the planners, the monitor, the bridges and the simulators "
+        'the same string); the cells they block are not coverage targets (keep_out.py)',
+        constraints='each zone 4 numbers with x_min < x_max and y_min < y_max')
+    keep_out_margin_m: float = param(safety.KEEP_OUT_MARGIN_M,
+                                     'm, zones are inflated by footprint plus margin (the '
+                                     "bridge's keep_out_margin_m)", lo=0.0, hi=100.0)
 
     def __post_init__(self) -> None:
-        """Refuse values outside their ranges."""
+        """Refuse values outside their ranges and malformed zones."""
         check_ranges(self)
+        self.zones()
+
+    def zones(self) -> list:
+        """Parse `keep_out_zones` into KeepOutZones (ValueError if malformed)."""
+        return safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
 
 def map_from_params(params: MapParams) -> grid.GridMap:
-    """Load the map YAML the parameters name, or generate the map they describe (ValueError)."""
+    """
+    Return the map the robots may cover (ValueError if the parameters describe none).
+
+    The map YAML the parameters name, or the map they describe, less the cells of the keep-out
+    zones and the pockets they cut off (keep_out.coverable_map).
+    """
     if params.map_yaml:
-        return grid.load_map(params.map_yaml)
-    grid.check_resolution(params.map_cell_size_m, 'map_cell_size_m')
-    grid.check_coordinate(params.map_origin_x_m, 'map_origin_x_m')
-    grid.check_coordinate(params.map_origin_y_m, 'map_origin_y_m')
-    return grid.generate_map(
-        params.map_width_cells, params.map_height_cells,
-        obstacle_density=params.map_obstacle_density, reward_zones=params.map_reward_zones,
-        seed=params.map_seed, resolution=params.map_cell_size_m,
-        origin=(params.map_origin_x_m, params.map_origin_y_m))
+        grid_map = grid.load_map(params.map_yaml)
+    else:
+        grid.check_resolution(params.map_cell_size_m, 'map_cell_size_m')
+        grid.check_coordinate(params.map_origin_x_m, 'map_origin_x_m')
+        grid.check_coordinate(params.map_origin_y_m, 'map_origin_y_m')
+        grid_map = grid.generate_map(
+            params.map_width_cells, params.map_height_cells,
+            obstacle_density=params.map_obstacle_density, reward_zones=params.map_reward_zones,
+            seed=params.map_seed, resolution=params.map_cell_size_m,
+            origin=(params.map_origin_x_m, params.map_origin_y_m))
+    return keep_out.coverable_map(grid_map, params.zones())
 
 
 def world_to_body(vx: float, vy: float, theta: float) -> tuple:
