@@ -628,6 +628,29 @@ def _check_type(topic: str, msgtype: str, expected: str) -> None:
         raise BagError(f'topic {topic} has message type {msgtype!r}, expected {expected}')
 
 
+def robot_positions(bag: str, role: str = 'ground_truth') -> dict:
+    """
+    Return each robot's positions in a bag, {namespace: (N, 2) metres in receive order}.
+
+    ``role`` is 'ground_truth' (where the simulator put the robot) or 'odom'; undecodable
+    messages are skipped. Raises BagError for an unreadable bag or a topic of another type.
+    """
+    if role not in ('odom', 'ground_truth'):
+        raise ValueError(f"role must be 'odom' or 'ground_truth', got {role!r}")
+    raws: dict = {}
+
+    def wanted(topic: str, msgtype: str) -> bool:
+        found = _robot_topic(topic)
+        if found is None or found[1] != role:
+            return False
+        _check_type(topic, msgtype, ODOMETRY)
+        return True
+
+    for topic, _, _, raw in BagStream(Path(bag)).messages(wanted):
+        raws.setdefault(_robot_topic(topic)[0], []).append(raw)
+    return {namespace: odometry_xy_batch(batch)[0] for namespace, batch in raws.items()}
+
+
 @dataclass
 class Analysis:
     """The outcome of analysing one bag (``as_dict`` is the ``--json`` document)."""

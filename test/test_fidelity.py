@@ -317,6 +317,19 @@ def test_ground_truth_is_scored_separately(tmp_path):
     assert r['ground_truth_samples'] == 50
 
 
+def test_robot_positions_reads_each_robots_ground_truth_or_odometry(tmp_path):
+    track = np.column_stack([np.linspace(0, 3, 50), np.full(50, 0.1)])
+    messages = line_run('robot_0', track) + line_run('robot_1', track * 2, topic='ground_truth')
+    messages += line_run('robot_0', track + 1, start_ns=1, topic='ground_truth')
+    bag = str(write_bag(tmp_path / 'b', StoragePlugin.MCAP, messages))
+    truth = fidelity.robot_positions(bag)
+    assert sorted(truth) == ['/robot_0', '/robot_1']
+    assert np.allclose(truth['/robot_0'], track + 1) and np.allclose(truth['/robot_1'], track * 2)
+    assert list(fidelity.robot_positions(bag, 'odom')) == ['/robot_0']
+    with pytest.raises(ValueError, match='role'):
+        fidelity.robot_positions(bag, 'waypoints')
+
+
 # --- robustness and CLI ------------------------------------------------------------------------
 
 def _long_bag(tmp_path: Path, storage, samples: int = 4000) -> Path:
