@@ -47,6 +47,7 @@ from hilbert_coverage_ros.runtime.launch import EXECUTORS
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, node_matches
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
+from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 import numpy as np
 import yaml
 
@@ -97,6 +98,7 @@ class SwarmConfig:
     map_seed: Optional[int] = None
     cell_size_m: Optional[float] = None
     policy: Optional[str] = None
+    keep_out_zones: Optional[str] = None  # 'x_min y_min x_max y_max; ...' for every node
     extra: dict = field(default_factory=dict)  # more overlay sections {node key: {name: value}}
 
     def __post_init__(self) -> None:
@@ -113,6 +115,11 @@ class SwarmConfig:
             value = getattr(self, name)
             if value is not None and value < 1:
                 raise ValueError(f'--grid sides must be >= 1, got {value}')
+        if self.keep_out_zones is not None:
+            try:
+                parse_keep_out_zones(self.keep_out_zones, 0.0)
+            except ValueError as exc:
+                raise ValueError(f'--keep-out: {exc}') from None
 
 
 def overlay_sections(config: SwarmConfig) -> dict:
@@ -135,6 +142,9 @@ def overlay_sections(config: SwarmConfig) -> dict:
         shared['map_seed'] = int(config.map_seed)
     if config.cell_size_m is not None:
         shared['map_cell_size_m'] = float(config.cell_size_m)
+    if config.keep_out_zones is not None:
+        # One string for the planners, the monitor, the bridges and the simulators.
+        shared['keep_out_zones'] = str(config.keep_out_zones)
     sections: dict = {}
     if shared:
         sections['/**'] = shared
@@ -147,7 +157,7 @@ def overlay_sections(config: SwarmConfig) -> dict:
 
 
 def swarm_map(config: SwarmConfig, sections: dict) -> Any:
-    """Return the GridMap the planners will use (params file, then the command line)."""
+    """Return the GridMap the planners cover (params file, then the command line, zones)."""
     from hilbert_coverage_ros.nodes.common import map_from_params, MapParams
 
     fqn = robot_namespace(0) + '/planner'
@@ -162,7 +172,8 @@ def start_cells(free_mask: np.ndarray, robots: int) -> np.ndarray:
     Return (robots, 2) distinct free start cells (x, y).
 
     Robot i starts at free cell floor(i * F / N) of the obstacle-aware Hilbert order, the
-    environment's 'hilbert' start rule.
+    environment's 'hilbert' start rule. `free_mask` is the map the robots may cover
+    (swarm_map), so no robot starts in a keep-out zone or a pocket it cuts off.
     """
     cells = HilbertIndexer(free_mask).cells
     if robots > len(cells):
@@ -651,6 +662,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--cell-size', type=float, default=None, help='m, generated map cells')
     parser.add_argument('--policy', default=None,
                         help="planner policy: shipped name, path or 'baseline:<name>'")
+    parser.add_argument('--keep-out', dest='keep_out_zones', default=None,
+                        metavar="'X0 Y0 X1 Y1; ...'",
+                        help='keep-out rectangles, map-frame metres, for every planner, bridge, '
+                        "simulator and the monitor (default: the params file's)")
     parser.add_argument('--params', type=Path, default=default_params_file(),
                         help='ROS 2 parameters file for every node (default: %(default)s)')
     parser.add_argument('--bag', type=Path, default=None,
@@ -697,7 +712,8 @@ def config_from_args(args: argparse.Namespace) -> SwarmConfig:
                        max_sim_time_s=float(args.max_sim_time), bag=bag,
                        map_yaml=args.map_yaml, grid_width=width, grid_height=height,
                        density=args.density, map_seed=args.map_seed,
-                       cell_size_m=args.cell_size, policy=args.policy)
+                       cell_size_m=args.cell_size, policy=args.policy,
+                       keep_out_zones=args.keep_out_zones)
 
 
 def single_threaded_inference() -> None:

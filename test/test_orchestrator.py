@@ -27,9 +27,11 @@ from hilbert_coverage_ros.orchestrator import (
 from hilbert_coverage_ros.runtime import launch, msgs
 from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.spot import safety
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
 
 SPEED_MPS = 0.5
 
@@ -122,6 +124,53 @@ def test_overlay_sets_map_robots_and_policy_on_the_right_nodes(tmp_path):
     written = orchestrator.write_overlay(sections, tmp_path / 'overlay.yaml')
     assert load_ros2_params_yaml(written, '/robot_1/planner') == planner
     assert overlay_sections(config(tmp_path)) == {'/coverage_monitor': {'robots': 2}}
+
+
+def test_keep_out_reaches_every_planner_bridge_simulator_and_the_monitor(tmp_path):
+    from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorParams
+    from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
+    from hilbert_coverage_ros.nodes.planner import PlannerParams
+    from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeParams
+
+    params = config(tmp_path).params_file
+    args = orchestrator.build_parser().parse_args(
+        ['--params', str(params), '--no-bag', '--keep-out', '2 2 4 4; 6 0 7 1'])
+    sections = overlay_sections(orchestrator.config_from_args(args))
+    for fqn, params_class in (('/robot_3/planner', PlannerParams),
+                              ('/robot_3/spot_bridge', SpotBridgeParams),
+                              ('/robot_3/kinematic_sim', KinematicSimParams),
+                              ('/coverage_monitor', CoverageMonitorParams)):
+        assert overrides_for(sections, fqn)['keep_out_zones'] == '2 2 4 4; 6 0 7 1'
+        assert 'keep_out_zones' in params_class.__dataclass_fields__
+    assert 'keep_out_zones' not in overlay_sections(config(tmp_path)).get('/**', {})
+
+
+def test_no_robot_starts_in_a_keep_out_zone(tmp_path):
+    plain = config(tmp_path, robots=3, grid_width=4, grid_height=4, density=0.0,
+                   cell_size_m=2.0)
+    assert overrides_for(orchestrator.run_sections(plain), '/robot_0/kinematic_sim')[
+        'start_x_m'] == 1.0  # cell (0, 0) starts the Hilbert order
+    cfg = config(tmp_path, robots=3, grid_width=4, grid_height=4, density=0.0, cell_size_m=2.0,
+                 keep_out_zones='0 0 2 2; 3 5 5 7')  # cell (0, 0), and part of 4 cells
+    sections = orchestrator.run_sections(cfg)
+    zones = safety.parse_keep_out_zones(cfg.keep_out_zones, 0.3)
+    coverable = orchestrator.swarm_map(cfg, sections).free_mask
+    assert coverable.sum() == 16 - 5
+    for i in range(3):
+        start = overrides_for(sections, f'/robot_{i}/kinematic_sim')
+        x, y = start['start_x_m'], start['start_y_m']
+        assert not any(zone.contains([[x, y]])[0] for zone in zones)
+        assert coverable[int(y // 2), int(x // 2)]
+
+
+def test_a_malformed_keep_out_is_one_line_and_exit_2(tmp_path, capsys):
+    params = config(tmp_path).params_file
+    for text in ('1 2 3', '4 0 2 2', 'a b c d'):
+        code = orchestrator.main(['--params', str(params), '--no-bag', '--keep-out', text])
+        err = capsys.readouterr().err
+        assert code == 2 and err.startswith('swarm: --keep-out: ')
+        assert 'keep_out_zones[0]' in err or "zone 'keep_out_0'" in err  # names the zone
+        assert err.count('\n') == 1
 
 
 def test_config_refuses_impossible_values(tmp_path):
@@ -355,6 +404,45 @@ def test_two_real_robots_cover_a_4x4_map_and_the_bag_holds_the_whole_graph(tmp_p
     assert result.callback_errors == 0
     with Reader(tmp_path / 'bag') as reader:
         assert {c.topic: c.msgtype for c in reader.connections} == GRAPH_TOPICS
+
+
+CENTRE_ZONE = '14 16 20 18'  # cells (7, 8) .. (9, 8), free, in the centre of the default map
+
+
+def test_four_robots_cover_every_cell_outside_a_keep_out_zone_and_never_enter_it(tmp_path):
+    """
+    The default swarm with a 3-cell zone in the map centre covers the coverable cells.
+
+    Before the planners and the monitor knew the zones, the bridges dropped the plans through
+    the zone every re-plan period and the swarm stopped short of coverage until the time limit.
+    """
+    from hilbert_coverage_ros import fidelity
+    from hilbert_coverage_ros.nodes.common import map_from_params, MapParams
+
+    params = orchestrator.default_params_file()
+    cfg = SwarmConfig(robots=4, params_file=params, max_sim_time_s=600.0, bag=tmp_path / 'bag',
+                      keep_out_zones=CENTRE_ZONE)
+    result, _ = run_sim(cfg)
+    assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
+    coverable = map_from_params(MapParams(keep_out_zones=CENTRE_ZONE)).free_mask
+    assert int(coverable.sum()) == int(map_from_params(MapParams()).free_mask.sum()) - 3
+    assert sum(row['cells_first_visited'] for row in result.rows) == int(coverable.sum())
+    margin = load_ros2_params_yaml(params, '/robot_0/spot_bridge')['keep_out_margin_m']
+    zones = safety.parse_keep_out_zones(CENTRE_ZONE, margin)
+    truth = fidelity.robot_positions(str(tmp_path / 'bag'))
+    assert sorted(truth) == [f'/robot_{i}' for i in range(4)]
+    for xy in truth.values():  # 10 Hz samples and the segments between them
+        assert len(xy) > 100 and safety.keep_out_violation(xy, zones) is None
+    store = get_typestore(Stores.ROS2_JAZZY)
+    drops = {}
+    with Reader(tmp_path / 'bag') as reader:
+        status = [c for c in reader.connections if c.topic.endswith('/status')]
+        for conn, _, raw in reader.messages(status):
+            for entry in msgs.statuses_from_diagnostic_array(
+                    store.deserialize_cdr(raw, conn.msgtype)):
+                if entry['name'] == 'spot_bridge/keep_out':
+                    drops[conn.topic] = entry['values']['drops']
+    assert drops == {f'/robot_{i}/status': '0' for i in range(4)}  # no plan through the zone
 
 
 def test_robot_count_defaults_to_the_params_file_then_the_monitor_dataclass(tmp_path):
