@@ -54,7 +54,6 @@ from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 import numpy as np
 import yaml
 
-PACKAGE = 'hilbert_coverage_ros'
 STATS_TOPIC = '/coverage/stats'
 MAP_TOPIC = '/coverage/map'
 MONITOR = 'coverage_monitor'

@@ -392,9 +392,21 @@ def test_main_runs_the_node_under_rclpy(run_main):
 
 
 def swarm_poses(graph, *others):
-    """Publish /swarm/poses: robot_0 (the bridge's own robot) at (1, 1), then `others`."""
+    """
+    Publish /swarm/poses now and every 0.2 s after, as the monitor does.
+
+    robot_0 (the bridge's own robot) at (1, 1), then `others`; `None` stops the stream (a silent
+    monitor).
+    """
+    graph.others_xy = None if others == (None,) else others
+    publish_swarm_poses(graph)
+
+
+def publish_swarm_poses(graph):
+    if graph.others_xy is None:
+        return
     now = graph.executor.now_ns
-    poses = [msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in [(1.0, 1.0), *others]]
+    poses = [msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in [(1.0, 1.0), *graph.others_xy]]
     graph.poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'),
                                   poses=poses))
 
@@ -402,7 +414,34 @@ def swarm_poses(graph, *others):
 def keep_apart_graph(**overrides):
     graph = Graph(**overrides)
     graph.poses = graph.probe.create_publisher(msgs.Path, '/swarm/poses', 10)
+    graph.others_xy = None
+    graph.probe.create_timer(0.2, lambda: publish_swarm_poses(graph))
     return graph
+
+
+def test_poses_age_out_when_the_monitor_falls_silent():
+    graph = keep_apart_graph()
+    graph.executor.spin_for(0.1)
+    swarm_poses(graph, (2.4, 1.0))  # robot_1 stands 1.4 m ahead on the way
+    graph.send(graph.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    graph.executor.spin_for(0.5)
+    assert graph.commands == []  # held
+    swarm_poses(graph, None)  # the monitor dies: its last poses must not hold the robot forever
+    graph.executor.spin_for(1.5)  # past max_pose_age_s (1.0 s)
+    assert len(graph.commands) == 1 and graph.stops() == []
+    assert graph.statuses()['spot_bridge/separation']['values']['robots_seen'] == '0'
+
+
+def test_a_hold_longer_than_the_setpoint_timeout_drops_the_trajectory():
+    graph = keep_apart_graph(setpoint_timeout_s=1.0)
+    graph.executor.spin_for(0.1)
+    swarm_poses(graph, (2.4, 1.0))
+    graph.send(graph.plan([[1.0, 1.0], [5.0, 1.0]])[1])
+    graph.executor.spin_for(1.5)
+    swarm_poses(graph, (2.4, 8.0))  # clear now, but the held trajectory is stale
+    graph.executor.spin_for(1.0)
+    assert graph.commands == []  # not resumed: the planner re-plans
+    assert 'hold dropped' in graph.statuses()['spot_bridge/last_command']['message']
 
 
 def test_a_trajectory_toward_another_robot_is_held_and_resumed_once_clear():

@@ -71,9 +71,13 @@ class BagRecorderNode:
         self.bag = BagWriter(p.output, p.storage)
         self.skipped: set = set()
         self.subscriptions: dict = {}
-        node.create_timer(p.discovery_period_s, guarded(node, 'discover', self.discover),
-                          clock=steady_clock())
-        self.discover()
+        try:
+            node.create_timer(p.discovery_period_s, guarded(node, 'discover', self.discover),
+                              clock=steady_clock())
+            self.discover()
+        except BaseException:  # the bag is open: finish it whatever stopped the start-up
+            self.bag.close()
+            raise
 
     def discover(self) -> None:
         """Subscribe to every new topic that has a publisher (whose QoS the recording takes)."""
@@ -91,10 +95,16 @@ class BagRecorderNode:
                 self.node.get_logger().warning(
                     f'{topic}: type {type_name} is not in the Jazzy typestore: not recorded')
                 continue
+            try:
+                cls = msgs.msg_class(type_name)
+            except ValueError as exc:  # in the typestore, but its rosidl package is missing
+                self.skipped.add(topic)
+                self.node.get_logger().warning(f'{topic}: not recorded: {exc}')
+                continue
             profile = endpoint_qos(publishers)
             self.bag.add_topic(topic, type_name, spec_of(profile))
             self.subscriptions[topic] = self.node.create_subscription(
-                msgs.msg_class(type_name), topic, self._writer(topic), profile, raw=True)
+                cls, topic, self._writer(topic), profile, raw=True)
 
     def _writer(self, topic: str) -> Any:
         def write(data: bytes) -> None:

@@ -267,6 +267,11 @@ class SpotBridgeNode:
         # /clock restart, an NTP step) must neither blind it nor trip it.
         self.steady = steady_clock(node)
         self.watchdog = safety.Watchdog(p.setpoint_timeout_s, p.odom_timeout_s)
+        self.executing = False  # a trajectory was sent and not stopped since
+        self.stopped_for: Optional[str] = None  # watchdog reason of the stop in force
+        self.last_command = 'none'
+        self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
+                       'start_offset_drops': 0, 'stops_sent': 0}
         command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
                                             qos.PLAN)
         self.sdk = connect_sdk(p, command_pub, self.zones)
@@ -274,6 +279,15 @@ class SpotBridgeNode:
         self.sdk.estop_check_in()
         self.estop_check_in_s: Optional[float] = self.now_s()
         self.lease = self.sdk.acquire_lease()
+        try:
+            self._start(node)
+        except BaseException:  # a start-up that fails holding the lease stops and returns it
+            self.close()
+            raise
+
+    def _start(self, node: Any) -> None:
+        """Power on, sync time, create the topics and timers (the lease is held)."""
+        p = self.params
         self.sdk.power_on()
         self.skew = self.sdk.time_sync()
         self.status_pub = node.create_publisher(msgs.DiagnosticArray, 'status', qos.STREAM)
@@ -283,22 +297,21 @@ class SpotBridgeNode:
                                  qos.SENSOR)
         node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control),
                           clock=self.steady)
-        node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync))
+        node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync),
+                          clock=self.steady)
         node.create_timer(p.lease_keepalive_period_s,
-                          guarded(node, 'lease', self.sdk.keep_lease_alive))
-        node.create_timer(p.estop_keepalive_period_s, guarded(node, 'estop', self.on_estop))
+                          guarded(node, 'lease', self.sdk.keep_lease_alive), clock=self.steady)
+        node.create_timer(p.estop_keepalive_period_s, guarded(node, 'estop', self.on_estop),
+                          clock=self.steady)
         node.create_timer(p.status_period_s, guarded(node, 'status', self.publish_status),
                           clock=self.steady)
-        self.executing = False  # a trajectory was sent and not stopped since
-        self.stopped_for: Optional[str] = None  # watchdog reason of the stop in force
-        self.last_command = 'none'
-        self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
-                       'start_offset_drops': 0, 'stops_sent': 0}
         # Keeping apart: the trajectory in force (timed poses, reference s) and the hold on it.
         self.active: Optional[tuple] = None
         self.held_at: Optional[float] = None  # s since the reference when the hold began
+        self.held_since_s = 0.0  # steady s when the hold began
         self.hold_reason = ''
         self.holds = 0
+        self.swarm_poses = (np.zeros((0, 2)), np.zeros(0, np.int64))  # /swarm/poses: m, ns
         self.others = np.zeros((0, 2))  # m, the other robots' fresh positions
         self.other_names: list = []
         self.member = swarm_member(node.get_namespace()) if p.min_separation_m > 0 else None
@@ -321,7 +334,7 @@ class SpotBridgeNode:
         now = self.now_s()
         try:
             setpoints = msgs.se2_from_trajectory(msg)
-            poses = gate_trajectory(setpoints, now, self.watchdog.reason(self.steady_s()),
+            poses = gate_trajectory(setpoints, now, self.watchdog.reason(self.steady_s(), now),
                                     self.zones, p, self.pose)
         except ValueError as exc:
             self.counts['commands_dropped'] += 1
@@ -344,15 +357,22 @@ class SpotBridgeNode:
         self.counts['commands_sent'] += 1
         steady = self.steady_s()
         end_s = reference_s + poses[-1, 0]  # ROS time of the last setpoint
-        self.watchdog.feed_setpoints(steady, steady + (end_s - now))
+        self.watchdog.feed_setpoints(steady, steady + (end_s - now), ros_now=now,
+                                     ros_end_time=end_s)
         self.active = (poses, reference_s)
         self.executing = True
         self.stopped_for = None
 
     def on_swarm_poses(self, msg: Any) -> None:
-        """Keep the other robots' fresh positions."""
+        """Keep the swarm's latest poses (aged when used: a silent monitor leaves none)."""
         points, stamps = msgs.stamped_points_from_path(msg)
         check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.trajectory_frame)
+        self.swarm_poses = (points, stamps)
+        self.refresh_others()
+
+    def refresh_others(self) -> None:
+        """Set the other robots' positions no older than max_pose_age_s (now, on ROS time)."""
+        points, stamps = self.swarm_poses
         now = now_ns(self.node)
         fresh = (stamps > 0) & (now - stamps <= self.params.max_pose_age_s * NS_PER_S)
         fresh[np.arange(len(fresh)) == self.member[1]] = False
@@ -368,6 +388,7 @@ class SpotBridgeNode:
         """
         if self.member is None or self.active is None or self.pose is None:
             return False
+        self.refresh_others()
         poses, reference = self.active
         ahead = keep_apart.setpoints_ahead(poses, now - reference,
                                            self.params.separation_lookahead_s)
@@ -378,6 +399,7 @@ class SpotBridgeNode:
         k, distance = conflict
         self.hold_reason = f'{self.other_names[k]} {distance:.2f} m away, on the way ahead'
         self.held_at = now - reference
+        self.held_since_s = self.steady_s()
         self.holds += 1
         if self.executing:
             self.sdk.stop()
@@ -389,6 +411,7 @@ class SpotBridgeNode:
 
     def resume(self, now: float) -> None:
         """Resume a held trajectory from where the robot stopped, once the way is clear."""
+        self.refresh_others()
         poses, reference = self.active
         start = keep_apart.resume_index(poses, np.array([self.pose.x, self.pose.y]),
                                         self.held_at)
@@ -442,7 +465,7 @@ class SpotBridgeNode:
     def on_control(self) -> None:
         """Stop the robot once when the watchdog finds setpoints or odometry stale."""
         now = self.now_s()
-        reason = self.watchdog.reason(self.steady_s())
+        reason = self.watchdog.reason(self.steady_s(), self.now_s())
         if reason is not None and self.stopped_for is None and self.executing:
             self.sdk.stop()
             self.executing = False
@@ -450,6 +473,12 @@ class SpotBridgeNode:
             self.counts['stops_sent'] += 1
             self.last_command = f'stop: {reason}'
             self.node.get_logger().warning(f'watchdog: {reason}: stop sent')
+        if self.held_at is not None and (
+                self.steady_s() - self.held_since_s > self.params.setpoint_timeout_s):
+            # Held past the setpoint timeout: the trajectory is stale; the planner re-plans.
+            self.active, self.held_at = None, None
+            self.last_command = 'hold dropped: held longer than setpoint_timeout_s'
+            self.node.get_logger().info('separation: hold dropped, waiting for a new plan')
         if reason is None or reason.startswith('setpoints'):
             if self.held_at is not None:
                 self.resume(now)
@@ -489,7 +518,7 @@ class SpotBridgeNode:
 
     def publish_status(self) -> None:
         """Publish lease, E-Stop, time sync, watchdog, keep-out and last-command status."""
-        reason = self.watchdog.reason(self.steady_s())
+        reason = self.watchdog.reason(self.steady_s(), self.now_s())
         try:
             state: Optional[RobotState] = self.sdk.robot_state()
         except ValueError:

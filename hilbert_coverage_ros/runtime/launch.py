@@ -21,6 +21,7 @@ Nothing here imports rclpy.
 """
 
 from collections.abc import Sequence
+import contextlib
 from dataclasses import dataclass
 import os
 from pathlib import Path
@@ -172,13 +173,18 @@ def stop_children(children: Sequence[Child], sigint_timeout_s: float = 10.0,
     alive = [c for c in children if c.process.poll() is None]
     for child in alive:
         child.cpu_s = cpu_seconds(child.process.pid)
+    signalled = list(alive)
     for sig, timeout in ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
                          (signal.SIGKILL, sigkill_timeout_s)):
         if not alive:
-            return
+            break
         for child in alive:
             _signal_group(child, sig)
         alive = _wait_all(alive, timeout)
+    # The leader's exit does not end its group: under `ros2 run` the node is the leader's child.
+    for child in signalled:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(child.process.pid, signal.SIGKILL)
 
 
 def stop_in_waves(children: Sequence[Child], waves: Sequence[Sequence[str]],

@@ -114,7 +114,7 @@ def make_executor() -> Any:
     Return the executor a node process spins: HILBERT_COVERAGE_EXECUTOR 'single' or 'events'.
 
     'single' (default) is rclpy's SingleThreadedExecutor; 'events' its experimental
-    EventsExecutor (C++), which needs 30-45 % less CPU per node here (BENCHMARKS.md) but is
+    EventsExecutor (C++), which needs about 40 % less CPU per node here (BENCHMARKS.md) but is
     marked experimental upstream.
     """
     choice = os.environ.get(EXECUTOR_ENV, 'single')
@@ -132,7 +132,8 @@ def run_node(node_class: Callable[[Node], Any], node_name: str,
     Init rclpy, wrap an rclpy Node in node_class, spin until a stop; return an exit code.
 
     A node whose set-up fails on a bad parameter (wrong type, out of range) or a missing file
-    logs one fatal line and returns 2. SIGINT, SIGTERM, SIGHUP and an external shutdown end it
+    logs one fatal line and returns 2; any other start-up failure (a robot that does not
+    answer) one fatal line and 3. SIGINT, SIGTERM, SIGHUP and an external shutdown end it
     with 0 after the node's `close()` (if it has one: the bridge stops the robot and returns the
     lease) has run and its last messages are acknowledged.
     """
@@ -150,6 +151,9 @@ def run_node(node_class: Callable[[Node], Any], node_name: str,
             except (ValueError, OSError, ParameterException) as exc:
                 node.get_logger().fatal(f'cannot start: {type(exc).__name__}: {one_line(exc)}')
                 return 2
+            except Exception as exc:  # noqa: B902 - e.g. an SDK's own errors (bosdyn RPC)
+                node.get_logger().fatal(f'cannot start: {type(exc).__name__}: {one_line(exc)}')
+                return 3
             executor.add_node(node)
             with contextlib.suppress(ExternalShutdownException):
                 while stop.signal is None and rclpy.ok():
@@ -208,14 +212,6 @@ class RosSession:
         self.executor.shutdown(timeout_sec=0.0)
         self.node.destroy_node()
         rclpy.try_shutdown()
-
-    def __enter__(self) -> 'RosSession':
-        """Return self."""
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        """Close."""
-        self.close()
 
 
 def _fqn(info: Any) -> str:

@@ -318,7 +318,11 @@ class Watchdog:
     Setpoints are stale once ``setpoint_timeout_s`` has passed since the last trajectory arrived
     *and* since the end of that trajectory (a long trajectory keeps itself fresh while it runs);
     before any setpoint there is nothing to stop. Odometry is stale when none has arrived yet or
-    the last one is older than ``odom_timeout_s``. All times are on one (local) clock.
+    the last one is older than ``odom_timeout_s``. Ages are on one steady clock (``now``); a
+    trajectory's end may also be given on the clock it is scheduled on (ROS time, ``ros_now``),
+    and setpoints are then stale only when both clocks say so: a step of ROS time does not trip
+    the watchdog, and a sim clock running slower than the steady one does not cut a trajectory
+    short.
     """
 
     def __init__(self, setpoint_timeout_s: float, odom_timeout_s: float) -> None:
@@ -330,24 +334,30 @@ class Watchdog:
         self.setpoint_timeout_s = float(setpoint_timeout_s)
         self.odom_timeout_s = float(odom_timeout_s)
         self._setpoint_until = None
+        self._setpoint_ros_until = None
         self._odom_time = None
 
-    def feed_setpoints(self, now: float, end_time: float | None = None) -> None:
+    def feed_setpoints(self, now: float, end_time: float | None = None, *,
+                       ros_now: float | None = None, ros_end_time: float | None = None) -> None:
         """Record a trajectory arriving at ``now`` whose last setpoint is due at ``end_time``."""
         self._setpoint_until = max(now, now if end_time is None else end_time)
+        self._setpoint_ros_until = None if ros_now is None else max(
+            ros_now, ros_now if ros_end_time is None else ros_end_time)
 
     def feed_odometry(self, now: float) -> None:
         """Record an odometry message arriving at ``now``."""
         self._odom_time = now
 
-    def reason(self, now: float):
+    def reason(self, now: float, ros_now: float | None = None):
         """Return why the robot must stop at ``now`` (a short text), or None."""
         if self._odom_time is None:
             return 'no odometry received'
         if now - self._odom_time > self.odom_timeout_s:
             return f'odometry stale for {now - self._odom_time:.2f} s'
         if self._setpoint_until is not None and (
-                now - self._setpoint_until > self.setpoint_timeout_s):
+                now - self._setpoint_until > self.setpoint_timeout_s) and (
+                ros_now is None or self._setpoint_ros_until is None
+                or ros_now - self._setpoint_ros_until > self.setpoint_timeout_s):
             return f'setpoints stale for {now - self._setpoint_until:.2f} s'
         return None
 
