@@ -48,7 +48,8 @@ from hilbert_coverage_ros.runtime.params import (
     load_ros2_params_yaml, names_node, node_matches, params_class_of, parse_ros2_params,
     RCL_PARAMETERS, spelling_hint)
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
-from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.sim import (
+    fully_qualified_name, SimBagRecorder, SimExecutor, SimNode)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 import numpy as np
@@ -381,7 +382,7 @@ def build_sim_swarm(config: SwarmConfig, executor: SimExecutor,
     def add(executable: str, namespace: str) -> None:
         node = SimNode(executable, namespace, executor, params_files=params_files,
                        parameter_overrides=overrides_for(
-                           sections, ('' if namespace == '/' else namespace) + '/' + executable))
+                           sections, fully_qualified_name(namespace, executable)))
         built.append((node.get_fully_qualified_name(), node_class(executable)(node)))
 
     add(MONITOR, '/')
@@ -603,7 +604,7 @@ def run_ros(config: SwarmConfig, settings: Any, stop: StopRequest, verbose: bool
     from hilbert_coverage_ros.runtime.ros_swarm import (
         drive_clock, SimClockPublisher, wait_for_graph)
 
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    launch.limit_discovery(os.environ)
     sections = run_sections(config)
     sections.setdefault('/**', {})['use_sim_time'] = True
     if config.bag is not None:

@@ -31,7 +31,7 @@ import subprocess
 import sys
 import sysconfig
 import time
-from typing import Optional
+from typing import Any, Optional
 
 PACKAGE = 'hilbert_coverage_ros'
 EXECUTOR_ENV = 'HILBERT_COVERAGE_EXECUTOR'  # which rclpy executor a node spins (runtime.ros)
@@ -103,6 +103,11 @@ def node_command(executable: str) -> list:
     return [sys.executable, '-m', NODE_MODULES[executable]]
 
 
+def limit_discovery(env: Any) -> None:
+    """Keep DDS discovery on this host unless the environment already chose a range."""
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
 def child_environment(base: Optional[dict] = None) -> dict:
     """
     Return the environment of a child node.
@@ -112,7 +117,7 @@ def child_environment(base: Optional[dict] = None) -> dict:
     cores); the package's install site-packages on PYTHONPATH, as sourcing its setup does.
     """
     env = dict(os.environ if base is None else base)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    limit_discovery(env)
     env['HILBERT_COVERAGE_MSGS'] = 'ros'
     env.setdefault('OMP_NUM_THREADS', '1')
     env.setdefault('PYTHONUNBUFFERED', '1')

@@ -30,6 +30,7 @@ from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.launch import EXECUTOR_ENV, EXECUTORS
 from hilbert_coverage_ros.runtime.params import (
     params_class_of, parse_ros2_params, spelling_hint, unknown_parameters)
+from hilbert_coverage_ros.runtime.sim import fully_qualified_name
 from hilbert_coverage_ros.runtime.stop import StopRequest
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -196,27 +197,24 @@ class RosSession:
 
     def node_names(self) -> set:
         """Return the fully qualified names of the nodes discovered so far."""
-        return {('' if ns == '/' else ns) + '/' + name
+        return {fully_qualified_name(ns, name)
                 for name, ns in self.node.get_node_names_and_namespaces()}
 
     def subscriber_nodes(self, topic: str) -> set:
         """Return the fully qualified names of the nodes subscribed to a topic."""
-        return {_fqn(info) for info in self.node.get_subscriptions_info_by_topic(topic)}
+        return {fully_qualified_name(i.node_namespace, i.node_name)
+                for i in self.node.get_subscriptions_info_by_topic(topic)}
 
     def publisher_nodes(self, topic: str) -> set:
         """Return the fully qualified names of the nodes publishing a topic."""
-        return {_fqn(info) for info in self.node.get_publishers_info_by_topic(topic)}
+        return {fully_qualified_name(i.node_namespace, i.node_name)
+                for i in self.node.get_publishers_info_by_topic(topic)}
 
     def close(self) -> None:
         """Destroy the node and shut rclpy down."""
         self.executor.shutdown(timeout_sec=0.0)
         self.node.destroy_node()
         rclpy.try_shutdown()
-
-
-def _fqn(info: Any) -> str:
-    namespace = info.node_namespace
-    return ('' if namespace == '/' else namespace) + '/' + info.node_name
 
 
 def endpoint_qos(infos: Iterator[Any]) -> Any:

@@ -67,6 +67,11 @@ def normalize_namespace(namespace: str) -> str:
     return ns
 
 
+def fully_qualified_name(namespace: str, node_name: str) -> str:
+    """Return '/namespace/name' of a node ('/' + name in the root namespace)."""
+    return ('' if namespace == '/' else namespace) + '/' + node_name
+
+
 def resolve_topic_name(topic: str, namespace: str, node_name: str) -> str:
     """Resolve a topic name as ROS does: relative in the namespace, '~' the node's private one."""
     if not isinstance(topic, str) or not _TOPIC_RE.match(topic):
@@ -391,7 +396,7 @@ class SimNode:
 
     def get_fully_qualified_name(self) -> str:
         """Return '/namespace/name'."""
-        return ('' if self._namespace == '/' else self._namespace) + '/' + self._name
+        return fully_qualified_name(self._namespace, self._name)
 
     def get_logger(self) -> SimLogger:
         """Return the node's logger."""
