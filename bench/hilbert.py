@@ -32,8 +32,8 @@ import statistics
 import sys
 import time
 
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.hilbert import curve, HilbertIndexer, index_to_xy, xy_to_index
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.hilbert import curve, HilbertIndexer, index_to_xy, xy_to_index
 from hilbertcurve.hilbertcurve import HilbertCurve
 import numpy as np
 

@@ -31,9 +31,9 @@ from pathlib import Path
 import tempfile
 
 from hilbert_coverage_ros import fidelity, orchestrator
+from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
-from hilbert_coverage_ros.spot import safety
 import numpy as np
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores

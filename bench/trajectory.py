@@ -28,9 +28,9 @@ import itertools
 import json
 import time
 
-from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.grid import cell_to_point
-from hilbert_coverage_ros.hilbert import curve
+from hilbert_coverage_ros.core.grid import cell_to_point
+from hilbert_coverage_ros.core.hilbert import curve
+from hilbert_coverage_ros.motion import trajectory
 import numpy as np
 
 LIMITS = {'v_max': 0.8, 'a_max': 0.5, 'omega_max': 1.0}  # the paper's Spot limits

@@ -42,9 +42,9 @@ import struct
 import sys
 from typing import Optional
 
-from hilbert_coverage_ros import grid
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.coverage_tracking import OBSTACLE
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.coverage_tracking import OBSTACLE
 import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys import get_typestore, Stores

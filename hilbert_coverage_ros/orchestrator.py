@@ -40,8 +40,9 @@ import time
 from typing import Any, Optional
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.grid import cell_to_point
-from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.grid import cell_to_point
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.launch import EXECUTORS, NODE_MODULES
 from hilbert_coverage_ros.runtime.params import (
@@ -51,7 +52,6 @@ from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
 from hilbert_coverage_ros.runtime.sim import (
     fully_qualified_name, SimBagRecorder, SimExecutor, SimNode)
 from hilbert_coverage_ros.runtime.stop import StopRequest
-from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
 import numpy as np
 import yaml
 
@@ -495,7 +495,7 @@ ROBOT_EDGES = {
 
 def graph_edges(robots: int) -> list:
     """Return (topic, publisher fqn, subscriber fqns) of every topic of the graph."""
-    from hilbert_coverage_ros.keep_apart import SWARM_POSES_TOPIC
+    from hilbert_coverage_ros.robots.keep_apart import SWARM_POSES_TOPIC
 
     monitor = '/' + MONITOR
     # Readers of /swarm/poses are optional (keep_apart, min_separation_m), as is /coverage/map.

@@ -14,8 +14,10 @@
 
 """Tests of baselines.py: each planner through the same core and metrics."""
 
-from hilbert_coverage_ros import baselines, grid, metrics
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
+from hilbert_coverage_ros.planners import baselines
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -19,10 +19,10 @@ import math
 import subprocess
 import sys
 
-from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.spot import bosdyn_sdk
-from hilbert_coverage_ros.spot.safety import KeepOutZone
-from hilbert_coverage_ros.spot.sdk import SpotSdk
+from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.robots.safety import KeepOutZone
+from hilbert_coverage_ros.robots.sdk import SpotSdk
+from hilbert_coverage_ros.robots.spot import bosdyn_sdk
 import numpy as np
 import pytest
 
@@ -31,8 +31,8 @@ needs_bosdyn = pytest.mark.skipif(importlib.util.find_spec('bosdyn') is None,
 
 
 def test_package_imports_without_bosdyn():
-    code = ('import sys; import hilbert_coverage_ros.spot.bosdyn_sdk, '
-            'hilbert_coverage_ros.spot.kinematic, hilbert_coverage_ros.spot.safety; '
+    code = ('import sys; import hilbert_coverage_ros.robots.spot.bosdyn_sdk, '
+            'hilbert_coverage_ros.robots.spot.kinematic, hilbert_coverage_ros.robots.safety; '
             "assert not any(m.split('.')[0] == 'bosdyn' for m in sys.modules)")
     subprocess.run([sys.executable, '-c', code], check=True, timeout=60)
 

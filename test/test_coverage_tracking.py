@@ -14,7 +14,7 @@
 
 """Tests of the coverage-monitor logic: visits, stats and the coverage-map encoding."""
 
-from hilbert_coverage_ros.coverage_tracking import (
+from hilbert_coverage_ros.core.coverage_tracking import (
     CoverageTracker, decode_coverage, encode_coverage, OBSTACLE, UNVISITED, VISITED)
 from hypothesis import given, settings, strategies as st
 import numpy as np

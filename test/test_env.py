@@ -16,10 +16,11 @@
 
 import math
 
-from hilbert_coverage_ros import grid, metrics
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import metrics
+from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.env import (build_observation, CHANNELS, CoverageCore, CoverageEnv,
                                       curve_guided_action, EnvConfig, evaluation_horizon)
-from hilbert_coverage_ros.grid import GridMap
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pettingzoo.test import parallel_api_test, parallel_seed_test

@@ -16,9 +16,9 @@
 
 import json
 
-from hilbert_coverage_ros import evaluation
-from hilbert_coverage_ros.baselines import make_baseline
 from hilbert_coverage_ros.env import CoverageCore
+from hilbert_coverage_ros.env import episodes as evaluation
+from hilbert_coverage_ros.planners.baselines import make_baseline
 from hilbert_coverage_ros.rl import evaluate as cli
 import numpy as np
 import pytest

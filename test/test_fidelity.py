@@ -21,8 +21,9 @@ import sys
 
 import tempfile
 
-from hilbert_coverage_ros import fidelity, grid
-from hilbert_coverage_ros.coverage_tracking import CoverageTracker
+from hilbert_coverage_ros import fidelity
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.coverage_tracking import CoverageTracker
 from hypothesis import example, given, settings, strategies as st
 import numpy as np
 import pytest

@@ -16,8 +16,8 @@
 
 from collections import deque
 
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.grid import GridMap
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import GridMap
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -14,8 +14,8 @@
 
 """Tests of Hilbert indexing, with the PyPI ``hilbertcurve`` package as an independent oracle."""
 
-from hilbert_coverage_ros.hilbert import count_jumps, curve, HilbertIndexer, index_to_xy
-from hilbert_coverage_ros.hilbert import xy_to_index
+from hilbert_coverage_ros.core.hilbert import count_jumps, curve, HilbertIndexer, index_to_xy
+from hilbert_coverage_ros.core.hilbert import xy_to_index
 from hilbertcurve.hilbertcurve import HilbertCurve
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st

@@ -14,9 +14,9 @@
 
 """keep_apart: blocked cells, the deadlock rule, the bridge's conflict test, closest approach."""
 
-from hilbert_coverage_ros import keep_apart
-from hilbert_coverage_ros.keep_apart import Neighbour, plan_constraints
-from hilbert_coverage_ros.planning import CoveragePlanner, FrontierActor
+from hilbert_coverage_ros.planners.planning import CoveragePlanner, FrontierActor
+from hilbert_coverage_ros.robots import keep_apart
+from hilbert_coverage_ros.robots.keep_apart import Neighbour, plan_constraints
 import numpy as np
 
 

@@ -14,9 +14,10 @@
 
 """Tests of keep_out.py: the cells a keep-out zone blocks, pockets, the coverable map."""
 
-from hilbert_coverage_ros import grid, keep_out
-from hilbert_coverage_ros.grid import GridMap
-from hilbert_coverage_ros.spot import safety
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.robots import keep_out
+from hilbert_coverage_ros.robots import safety
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -16,7 +16,7 @@
 
 import math
 
-from hilbert_coverage_ros import metrics
+from hilbert_coverage_ros.core import metrics
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

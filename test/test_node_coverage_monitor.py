@@ -14,7 +14,9 @@
 
 """The coverage monitor on SimNode: topics, map encoding, stats, rejected odometry, failures."""
 
-from hilbert_coverage_ros.coverage_tracking import decode_coverage, OBSTACLE, UNVISITED, VISITED
+from hilbert_coverage_ros.core.coverage_tracking import (
+    decode_coverage, OBSTACLE, UNVISITED, VISITED,
+)
 from hilbert_coverage_ros.nodes import coverage_monitor as node_module
 from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorNode
 from hilbert_coverage_ros.runtime import msgs

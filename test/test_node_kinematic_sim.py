@@ -14,7 +14,7 @@
 
 """The kinematic simulator on SimNode: topics, frames, rate, tracking, stop, drift, rejections."""
 
-from hilbert_coverage_ros import trajectory
+from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes import kinematic_sim as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.runtime import msgs

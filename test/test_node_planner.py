@@ -17,13 +17,14 @@
 import json
 from pathlib import Path
 
-from hilbert_coverage_ros import env, grid, policy
-from hilbert_coverage_ros.coverage_tracking import encode_coverage
-from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros import env, policy
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.coverage_tracking import encode_coverage
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
+from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.spot import safety
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest

@@ -14,15 +14,15 @@
 
 """The Spot bridge on SimNode: forwarding, watchdog stops, keep-out drops, rejections, status."""
 
-from hilbert_coverage_ros import trajectory
+from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes import spot_bridge as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
+from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
+from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.sim import SimNode, SimTime
-from hilbert_coverage_ros.spot import safety
-from hilbert_coverage_ros.spot.safety import parse_keep_out_zones
-from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -354,7 +354,7 @@ class RecordingSdk:
 
 
 def test_a_real_spot_sdk_is_selectable_and_brought_up_in_spots_order(monkeypatch):
-    from hilbert_coverage_ros.spot import bosdyn_sdk
+    from hilbert_coverage_ros.robots.spot import bosdyn_sdk
     sdk = RecordingSdk()
     seen = {}
 

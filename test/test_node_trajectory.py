@@ -16,7 +16,7 @@
 
 import dataclasses
 
-from hilbert_coverage_ros import trajectory
+from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes import trajectory as node_module
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryNode, TrajectoryParams
 from hilbert_coverage_ros.runtime import msgs

@@ -23,13 +23,13 @@ import sys
 import time
 
 from hilbert_coverage_ros import orchestrator
-from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.orchestrator import (
     overlay_sections, overrides_for, process_plan, run_sim, SwarmConfig)
+from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import launch, msgs
 from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
-from hilbert_coverage_ros.spot import safety
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
@@ -581,7 +581,7 @@ def test_the_ros_runtime_without_rclpy_is_one_line_and_exit_2(tmp_path, capsys, 
 
 def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
     from hilbert_coverage_ros.fidelity import ground_truth_tracks
-    from hilbert_coverage_ros.keep_apart import min_pairwise_distance
+    from hilbert_coverage_ros.robots.keep_apart import min_pairwise_distance
 
     # Nearest-frontier robots on an open 4 x 4 map of 2 m cells drive through each other
     # without keeping apart (0.01 m measured); with it they keep >= 1.2 m and still cover.

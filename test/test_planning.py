@@ -17,10 +17,12 @@
 import sys
 import types
 
-from hilbert_coverage_ros import baselines, env, grid
-from hilbert_coverage_ros.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.hilbert import HilbertIndexer
-from hilbert_coverage_ros.planning import (
+from hilbert_coverage_ros import env
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.planners import baselines
+from hilbert_coverage_ros.planners.planning import (
     baseline_actor, CoverageModel, CoveragePlanner, locate, make_actor, OrderActor, PlanInForce,
     plans_agree, progress_on_plan, replan_reason, roll_out, route_to_nearest_unvisited)
 from hypothesis import given, settings, strategies as st

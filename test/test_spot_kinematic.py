@@ -14,11 +14,11 @@
 
 """Tests for the kinematic Spot model behind the SDK stub."""
 
-from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.grid import cell_to_point
-from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
-from hilbert_coverage_ros.spot.safety import KeepOutZone
-from hilbert_coverage_ros.spot.sdk import SpotSdk
+from hilbert_coverage_ros.core.grid import cell_to_point
+from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.robots.safety import KeepOutZone
+from hilbert_coverage_ros.robots.sdk import SpotSdk
+from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 import pytest
 

@@ -14,8 +14,8 @@
 
 """Tests for the bridge safety logic: keep-out zones, the watchdog, trajectory checks."""
 
-from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.spot import safety
+from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.robots import safety
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

@@ -16,8 +16,8 @@
 
 import math
 
-from hilbert_coverage_ros import trajectory
-from hilbert_coverage_ros.grid import ACTION_DELTAS, cell_to_point, point_to_cell
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, cell_to_point, point_to_cell
+from hilbert_coverage_ros.motion import trajectory
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest

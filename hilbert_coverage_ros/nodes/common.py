@@ -20,9 +20,10 @@ import functools
 import math
 from typing import Any
 
-from hilbert_coverage_ros import grid, keep_out
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.robots import keep_out
+from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
-from hilbert_coverage_ros.spot import safety
 
 NS_PER_S = 1_000_000_000
 

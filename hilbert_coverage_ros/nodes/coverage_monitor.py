@@ -32,12 +32,12 @@ from dataclasses import dataclass
 import sys
 from typing import Any
 
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.coverage_tracking import CoverageStats, CoverageTracker
-from hilbert_coverage_ros.keep_apart import SWARM_POSES_TOPIC
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.coverage_tracking import CoverageStats, CoverageTracker
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
     MIN_TIME_S, now_ns, NS_PER_S)
+from hilbert_coverage_ros.robots.keep_apart import SWARM_POSES_TOPIC
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, param
 import numpy as np

@@ -34,10 +34,10 @@ from typing import Any, Optional
 from hilbert_coverage_ros.nodes.common import (
     guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2, MAX_MAP_COORDINATE_M,
     MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
+from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, INT64_MAX, param
-from hilbert_coverage_ros.spot import safety
-from hilbert_coverage_ros.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 
 _MODEL = KinematicConfig()

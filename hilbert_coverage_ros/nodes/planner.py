@@ -32,16 +32,16 @@ from dataclasses import dataclass
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.coverage_tracking import decode_coverage
-from hilbert_coverage_ros.hilbert import HilbertIndexer
-from hilbert_coverage_ros.keep_apart import (
-    clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
-    reserved_cells, swarm_member, SWARM_POSES_TOPIC)
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.coverage_tracking import decode_coverage
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
-from hilbert_coverage_ros.planning import CoveragePlanner, locate, make_actor
+from hilbert_coverage_ros.planners.planning import CoveragePlanner, locate, make_actor
+from hilbert_coverage_ros.robots.keep_apart import (
+    clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
+    reserved_cells, swarm_member, SWARM_POSES_TOPIC)
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, INT64_MAX, param
 import numpy as np

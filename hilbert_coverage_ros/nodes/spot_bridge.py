@@ -42,15 +42,15 @@ import os
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros import keep_apart
-from hilbert_coverage_ros.keep_apart import swarm_member, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
+from hilbert_coverage_ros.robots import keep_apart
+from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
+from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
-from hilbert_coverage_ros.spot import safety
-from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 import numpy as np
 
 SDKS = ('sim', 'bosdyn')
@@ -244,7 +244,7 @@ def connect_sdk(params: SpotBridgeParams, command_pub: Any, zones: list) -> Any:
     password = os.environ.get('BOSDYN_CLIENT_PASSWORD', '')
     if not username or not password:
         raise ValueError("sdk 'bosdyn': set BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD")
-    from hilbert_coverage_ros.spot import bosdyn_sdk
+    from hilbert_coverage_ros.robots.spot import bosdyn_sdk
     try:
         return bosdyn_sdk.BosdynSdk.connect(
             params.robot_hostname, username, password,

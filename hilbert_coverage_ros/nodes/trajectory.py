@@ -24,7 +24,7 @@ import math
 import sys
 from typing import Any
 
-from hilbert_coverage_ros import trajectory
+from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
     MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, Rejected)

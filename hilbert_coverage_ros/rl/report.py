@@ -40,8 +40,8 @@ import sys
 from typing import Optional
 import warnings
 
-from hilbert_coverage_ros import metrics
 from hilbert_coverage_ros.cli import OneLineErrorParser
+from hilbert_coverage_ros.core import metrics
 import numpy as np
 from scipy import stats
 

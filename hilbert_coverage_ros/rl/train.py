@@ -44,7 +44,7 @@ from typing import Optional
 from hilbert_coverage_ros import __version__
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.env import EnvConfig
-from hilbert_coverage_ros.evaluation import evaluate
+from hilbert_coverage_ros.env.episodes import evaluate
 from hilbert_coverage_ros.rl.checkpoint import load_checkpoint, save_checkpoint, save_policy
 from hilbert_coverage_ros.rl.dqn import DQN, DQNConfig
 from hilbert_coverage_ros.rl.networks import NetworkSpec
@@ -354,7 +354,7 @@ def train(args) -> dict:
             'small_env_copies': args.small_envs,
             'guided_log_prob': args.guided_log_prob if v['family'] == 'ppo' else None,
         },
-        'evaluation': {'protocol': 'greedy (argmax); hilbert_coverage_ros.evaluation.evaluate, '
+        'evaluation': {'protocol': 'greedy (argmax); hilbert_coverage_ros.env.episodes.evaluate, '
                                    'seed 0 (held-out maps 1000 + k)', **evaluation},
         'steps_definition': STEPS_DEFINITION,
         'deviations_from_paper': list(PAPER_DEVIATIONS),

@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
 
-from hilbert_coverage_ros.spot.sdk import FRAMES
-from hilbert_coverage_ros.trajectory import wrap_angle
+from hilbert_coverage_ros.motion.trajectory import wrap_angle
+from hilbert_coverage_ros.robots.sdk import FRAMES
 import numpy as np
 
 # m, default inflation of a keep-out zone: the base's half-width (footprint) plus a margin.

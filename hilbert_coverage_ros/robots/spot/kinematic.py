@@ -26,9 +26,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
-from hilbert_coverage_ros.spot import safety
-from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
-from hilbert_coverage_ros.trajectory import wrap_angle
+from hilbert_coverage_ros.motion.trajectory import wrap_angle
+from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
 import numpy as np
 
 
@@ -68,7 +68,7 @@ class KinematicConfig:
 
 class KinematicSpot:
     """
-    A simulated Spot: implements :class:`~hilbert_coverage_ros.spot.sdk.SpotSdk`.
+    A simulated Spot: implements :class:`~hilbert_coverage_ros.robots.sdk.SpotSdk`.
 
     Ground truth and odometry start equal at ``start_pose`` (the odom/vision frame origin is the
     world origin). Trajectories are tracked in the odometry estimate, so drift shows up as

@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Spot SDK layer: the protocol the bridge needs, the kinematic model and the bosdyn adapter."""
+"""Motion: waypoints to a metric path, TOPP-RA time parameterisation and SE(2) setpoints."""

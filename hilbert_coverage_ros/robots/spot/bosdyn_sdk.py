@@ -26,9 +26,9 @@ import importlib
 import math
 import types
 
-from hilbert_coverage_ros.spot import safety
-from hilbert_coverage_ros.spot.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
-from hilbert_coverage_ros.trajectory import wrap_angle
+from hilbert_coverage_ros.motion.trajectory import wrap_angle
+from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
 import numpy as np
 
 _MISSING = ('bosdyn-client is not installed; install the [spot] extra '
@@ -134,7 +134,7 @@ class BosdynConfig:
 
 class BosdynSdk:
     """
-    :class:`~hilbert_coverage_ros.spot.sdk.SpotSdk` over an authenticated ``bosdyn`` Robot.
+    :class:`~hilbert_coverage_ros.robots.sdk.SpotSdk` over an authenticated ``bosdyn`` Robot.
 
     ``robot`` is ``bosdyn.client.create_standard_sdk(name).create_robot(host)`` after
     ``authenticate``; the local clock is ``time.time()`` (bosdyn's time sync compares against

@@ -66,9 +66,9 @@ from pathlib import Path
 from typing import Optional
 
 import gymnasium
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 import numpy as np
 from pettingzoo import ParallelEnv
 from scipy.sparse.csgraph import breadth_first_order

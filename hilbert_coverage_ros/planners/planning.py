@@ -25,10 +25,12 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-from hilbert_coverage_ros import baselines, env, grid
-from hilbert_coverage_ros.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.hilbert import HilbertIndexer
-from hilbert_coverage_ros.keep_apart import Constraints, yield_route
+from hilbert_coverage_ros import env
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.planners import baselines
+from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
 import numpy as np
 
 # Chooses one action (grid.ACTION_DELTAS index) for the robot standing at `cell` (x, y), given the

@@ -20,7 +20,7 @@ Also fixes the coverage-map encoding that the monitor publishes and the planner 
 
 from dataclasses import dataclass
 
-from hilbert_coverage_ros import metrics
+from hilbert_coverage_ros.core import metrics
 import numpy as np
 
 # Coverage map cell values (nav_msgs/OccupancyGrid data, int8). Obstacles keep the map_server's

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import re
 from typing import Optional
 
-from hilbert_coverage_ros import grid
+from hilbert_coverage_ros.core import grid
 import numpy as np
 
 # The swarm's poses: nav_msgs/Path in frame map, poses[i] the latest odometry of robot i,

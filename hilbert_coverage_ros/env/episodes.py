@@ -27,10 +27,10 @@ Metrics come from the final visit grids through `metrics`.
 from collections.abc import Callable, Sequence
 from typing import Optional, Union
 
-from hilbert_coverage_ros import metrics
-from hilbert_coverage_ros.baselines import Planner
+from hilbert_coverage_ros.core import metrics
+from hilbert_coverage_ros.core.grid import generate_map, GridMap
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
-from hilbert_coverage_ros.grid import generate_map, GridMap
+from hilbert_coverage_ros.planners.baselines import Planner
 import numpy as np
 
 HELD_OUT_SEED_OFFSET = 1000  # map k of an evaluation with seed S uses seed S + 1000 + k

@@ -23,8 +23,8 @@ is reset on a core (`reset(core)`) and then gives the actions of every agent (`a
 
 from typing import Optional
 
+from hilbert_coverage_ros.core.grid import STAY
 from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
-from hilbert_coverage_ros.grid import STAY
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import breadth_first_order, shortest_path

@@ -31,9 +31,9 @@ piece (the first in row-major order on a tie).
 
 from collections.abc import Sequence
 
-from hilbert_coverage_ros import grid
-from hilbert_coverage_ros.grid import GridMap
-from hilbert_coverage_ros.spot.safety import KeepOutZone
+from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.robots.safety import KeepOutZone
 import numpy as np
 
 # A zone that reaches less than this fraction of a cell side into a cell's square only touches
