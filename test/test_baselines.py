@@ -12,12 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of baselines.py: each planner through the same core and metrics."""
+"""Tests of the baselines: each one through the same core and metrics, and their registry."""
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
-from hilbert_coverage_ros.planners import baselines
+from hilbert_coverage_ros.planners.base import run_baseline
+from hilbert_coverage_ros.planners.order_sweep import (
+    assign_segments, boustrophedon_order, segment_starts)
+from hilbert_coverage_ros.planners.registry import make_baseline
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
@@ -32,16 +35,16 @@ def make_core(size: int, agents: int, seed: int, envs: int = 2) -> CoverageCore:
 @given(seed=st.integers(0, 10_000), agents=st.integers(1, 6))
 def test_hilbert_sweep_covers_within_the_evaluation_horizon(seed, agents):
     core = make_core(14, agents, seed)
-    baselines.run_planner(core, baselines.make_baseline('hilbert_sweep'))
+    run_baseline(core, make_baseline('hilbert_sweep'))
     ratio = metrics.coverage_ratio(core.visit_counts(), core.free_masks())
     assert (ratio >= 0.99).all()
     assert (core.t <= core.horizon).all()
 
 
 @pytest.mark.parametrize('name', ['frontier', 'boustrophedon'])
-def test_informed_planners_cover_small_maps(name):
+def test_informed_baselines_cover_small_maps(name):
     core = make_core(12, 3, seed=5)
-    baselines.run_planner(core, baselines.make_baseline(name))
+    run_baseline(core, make_baseline(name))
     assert (metrics.coverage_ratio(core.visit_counts(), core.free_masks()) >= 0.95).all()
 
 
@@ -49,27 +52,27 @@ def test_random_walk_is_seeded_and_worse_than_the_sweep():
     runs = []
     for _ in range(2):
         core = make_core(12, 3, seed=1)
-        baselines.run_planner(core, baselines.make_baseline('random', seed=4))
+        run_baseline(core, make_baseline('random', seed=4))
         runs.append(core.visit_counts().copy())
     assert (runs[0] == runs[1]).all()
     sweep = make_core(12, 3, seed=1)
-    baselines.run_planner(sweep, baselines.make_baseline('hilbert_sweep'))
+    run_baseline(sweep, make_baseline('hilbert_sweep'))
     assert metrics.redundancy(runs[0]).mean() > metrics.redundancy(sweep.visit_counts()).mean()
 
 
 def test_segments_follow_the_hilbert_starts():
     core = make_core(10, 4, seed=2, envs=1)
     layout = core.layouts[0]
-    starts = baselines.segment_starts(layout.free_count, 4)
+    starts = segment_starts(layout.free_count, 4)
     assert starts.tolist() == [(i * layout.free_count) // 4 for i in range(4)]
-    segment = baselines.assign_segments(layout, core.pos, layout.order[starts])
+    segment = assign_segments(layout, core.pos, layout.order[starts])
     assert segment.tolist() == [0, 1, 2, 3]  # agent i already stands on segment i's start
 
 
 def test_boustrophedon_order_is_a_lawn_mower_over_the_free_cells():
     core = make_core(9, 1, seed=3, envs=1)
     layout = core.layouts[0]
-    order = baselines.boustrophedon_order(layout)
+    order = boustrophedon_order(layout)
     assert sorted(order.tolist()) == sorted(layout.order.tolist())
     y, x = np.divmod(order, layout.row)
     assert (np.diff(x) >= 0).all()  # column by column
@@ -80,7 +83,7 @@ def test_boustrophedon_order_is_a_lawn_mower_over_the_free_cells():
 
 def test_unknown_baseline_raises():
     with pytest.raises(ValueError, match='baseline'):
-        baselines.make_baseline('spiral')
+        make_baseline('spiral')
 
 
 def test_frontier_goes_to_the_nearest_unvisited_cell():
@@ -88,11 +91,11 @@ def test_frontier_goes_to_the_nearest_unvisited_cell():
     m = grid.GridMap(free_mask=free, reward_mask=np.zeros_like(free))
     core = CoverageCore(EnvConfig(width=7, height=1, num_agents=1), maps=[m])
     core.reset(starts=np.array([[[3, 0]]]))
-    planner = baselines.make_baseline('frontier')
-    planner.reset(core)
-    first = planner.act(core)
+    baseline = make_baseline('frontier')
+    baseline.reset(core)
+    first = baseline.act(core)
     assert first[0, 0] in (2, 3)  # E or W: both neighbours are unvisited
     core.step(first)
-    core.step(planner.act(core))  # keeps its heading while cells ahead are new
+    core.step(baseline.act(core))  # keeps its heading while cells ahead are new
     x = core.positions()[0, 0, 0]
     assert x in (1, 5)

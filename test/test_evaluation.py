@@ -12,13 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of evaluation.py and the rl.evaluate CLI (baselines only: no torch)."""
+"""Tests of env.episodes and the rl.evaluate CLI (baselines only: no torch)."""
 
 import json
 
 from hilbert_coverage_ros.env import CoverageCore
 from hilbert_coverage_ros.env import episodes as evaluation
-from hilbert_coverage_ros.planners.baselines import make_baseline
+from hilbert_coverage_ros.planners.registry import make_baseline
 from hilbert_coverage_ros.rl import evaluate as cli
 import numpy as np
 import pytest
@@ -34,7 +34,7 @@ def test_result_has_the_design_keys_and_held_out_maps():
     assert result['coverage_ratio'] >= 0.99 and result['completed'] == 1.0
 
 
-def test_callable_actor_and_metrics_agree_with_the_core():
+def test_callable_controller_and_metrics_agree_with_the_core():
     config = evaluation.evaluation_config(8, 3, evaluation.EnvConfig(reward_zones=1))
     maps = evaluation.evaluation_maps(8, 2, seed=0, config=config)
     stay = evaluation.run_episodes(lambda obs: np.full(len(obs), 4), config, maps)
@@ -44,10 +44,10 @@ def test_callable_actor_and_metrics_agree_with_the_core():
     assert (stay['steps'] == stay['horizon']).all()
     episodes = evaluation.run_episodes(make_baseline('frontier'), config, maps)
     core = CoverageCore(config, num_envs=2, maps=maps)
-    planner = make_baseline('frontier')
-    planner.reset(core)
+    baseline = make_baseline('frontier')
+    baseline.reset(core)
     while not core.done.all():
-        core.step(planner.act(core))
+        core.step(baseline.act(core))
     stats = core.episode_stats()
     for key in ('coverage_ratio', 'redundancy', 'coverage_time'):
         assert np.allclose(episodes[key], stats[key])

@@ -21,10 +21,10 @@ from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
-from hilbert_coverage_ros.planners import baselines
 from hilbert_coverage_ros.planners.planning import (
     baseline_actor, CoverageModel, CoveragePlanner, locate, make_actor, OrderActor, PlanInForce,
     plans_agree, progress_on_plan, replan_reason, roll_out, route_to_nearest_unvisited)
+from hilbert_coverage_ros.planners.registry import BASELINES
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
@@ -262,7 +262,7 @@ def test_a_policy_is_loaded_for_single_threaded_inference(monkeypatch):
     assert actor(np.zeros_like(free), np.array([0, 0])) == EAST
 
 
-@pytest.mark.parametrize('name', sorted(baselines.BASELINES))
+@pytest.mark.parametrize('name', sorted(BASELINES))
 def test_every_baseline_is_selectable_and_covers_a_small_map(name):
     free = np.ones((3, 4), dtype=bool)
     free[1, 1] = False

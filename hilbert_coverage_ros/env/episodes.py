@@ -13,9 +13,9 @@
 # limitations under the License.
 
 """
-Evaluation episodes on held-out maps for any actor (a baseline planner or a policy's `act`).
+Evaluation episodes on held-out maps for any team controller (a baseline or a policy's `act`).
 
-Protocol (DESIGN.md): K episodes per (actor, grid, agents), one per held-out map, all K run as
+Protocol (DESIGN.md): K episodes per (method, grid, agents), one per held-out map, all K run as
 one batch; map k is ``grid.generate_map(G, G, obstacle_density, reward_zones,
 seed=seed + 1000 + k)``, the same maps for every method and team size (training must keep its
 map seeds out of seed + 1000 ... seed + 1000 + K - 1, e.g. below 1000, to keep these held
@@ -30,15 +30,16 @@ from typing import Optional, Union
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.core.grid import generate_map, GridMap
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
-from hilbert_coverage_ros.planners.baselines import Planner
+from hilbert_coverage_ros.planners.base import Baseline
 import numpy as np
 
 HELD_OUT_SEED_OFFSET = 1000  # map k of an evaluation with seed S uses seed S + 1000 + k
 RESULT_KEYS = ('method', 'agents', 'grid', 'episodes', 'coverage_ratio', 'coverage_ratio_std',
                'redundancy', 'redundancy_std', 'coverage_time', 'reward')
 
-# An actor maps observations (M, width) float32 to actions (M,) ints, or is a Planner.
-Actor = Union[Planner, Callable[[np.ndarray], np.ndarray]]
+# What acts for every agent: a Baseline, or a policy's act from observations (M, width) float32
+# to actions (M,) ints.
+TeamController = Union[Baseline, Callable[[np.ndarray], np.ndarray]]
 
 
 def evaluation_config(grid: int, agents: int, base: Optional[EnvConfig] = None) -> EnvConfig:
@@ -58,7 +59,7 @@ def evaluation_maps(grid: int, episodes: int, seed: int, config: Optional[EnvCon
                          seed=int(seed) + HELD_OUT_SEED_OFFSET + k) for k in range(int(episodes))]
 
 
-def run_episodes(actor: Actor, config: EnvConfig, maps: Sequence[GridMap]) -> dict:
+def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap]) -> dict:
     """
     Run one evaluation episode per map, batched; return per-episode arrays.
 
@@ -67,15 +68,15 @@ def run_episodes(actor: Actor, config: EnvConfig, maps: Sequence[GridMap]) -> di
     """
     core = CoverageCore(config, num_envs=len(maps), seed=0, maps=maps)
     obs = core.reset()
-    planner = actor if isinstance(actor, Planner) else None
-    if planner is not None:
-        planner.reset(core)
+    baseline = controller if isinstance(controller, Baseline) else None
+    if baseline is not None:
+        baseline.reset(core)
     b, n = core.num_envs, core.num_agents
     while not core.done.all():
-        if planner is not None:
-            actions = planner.act(core)
+        if baseline is not None:
+            actions = baseline.act(core)
         else:
-            actions = np.asarray(actor(obs.reshape(b * n, -1))).reshape(b, n)
+            actions = np.asarray(controller(obs.reshape(b * n, -1))).reshape(b, n)
         obs, _, _, _, _ = core.step(actions.astype(np.int64))
     visits = core.visit_counts()
     free = core.free_masks()
@@ -114,12 +115,12 @@ def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int) ->
     return result
 
 
-def evaluate(actor: Actor, method: str, grid: int, agents: int, episodes: int, seed: int,
-             base: Optional[EnvConfig] = None) -> dict:
-    """Evaluate `actor` on the held-out maps of (grid, agents); return the result dict."""
+def evaluate(controller: TeamController, method: str, grid: int, agents: int, episodes: int,
+             seed: int, base: Optional[EnvConfig] = None) -> dict:
+    """Evaluate `controller` on the held-out maps of (grid, agents); return the result dict."""
     config = evaluation_config(grid, agents, base)
     maps = evaluation_maps(grid, episodes, seed, config)
-    return summarise(method, grid, agents, run_episodes(actor, config, maps), seed)
+    return summarise(method, grid, agents, run_episodes(controller, config, maps), seed)
 
 
 def markdown_table(results: Sequence[dict]) -> str:

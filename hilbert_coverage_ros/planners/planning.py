@@ -29,7 +29,8 @@ from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
-from hilbert_coverage_ros.planners import baselines
+from hilbert_coverage_ros.planners.order_sweep import boustrophedon_order
+from hilbert_coverage_ros.planners.registry import BASELINES
 from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
 import numpy as np
 
@@ -88,7 +89,7 @@ class OrderActor:
     The robot moves toward the first unvisited cell at or after its pointer in the order
     (cyclically), directly or by BFS, and the pointer only moves on; it starts at the robot's
     first cell. The swarm's start cells (orchestrator.start_cells) begin each robot's own
-    segment of the order, as baselines.OrderSweep assigns them.
+    segment of the order, as order_sweep.OrderSweep assigns them.
     """
 
     def __init__(self, free_mask: np.ndarray, order_cells: np.ndarray) -> None:
@@ -142,20 +143,20 @@ BASELINE_PREFIX = 'baseline:'
 
 def baseline_actor(name: str, grid_map: GridMap, indexer: HilbertIndexer,
                    seed: int = 0) -> ActionSource:
-    """Return the one-robot form of a classical planner of baselines.BASELINES by name."""
+    """Return the one-robot form of a classical planner of registry.BASELINES by name."""
     free = grid_map.free_mask
     if name == 'hilbert_sweep':
         return OrderActor(free, indexer.cells)
     if name == 'boustrophedon':
         layout = env.MapLayout(grid_map, pad=0)
-        flat = baselines.boustrophedon_order(layout)
+        flat = boustrophedon_order(layout)
         return OrderActor(free, np.stack([flat % layout.row, flat // layout.row], axis=1))
     if name == 'frontier':
         return FrontierActor(free)
     if name == 'random':
         return RandomActor(seed)
     raise ValueError(f'policy {BASELINE_PREFIX + name!r}: unknown baseline, expected one of '
-                     f'{[BASELINE_PREFIX + b for b in sorted(baselines.BASELINES)]}')
+                     f'{[BASELINE_PREFIX + b for b in sorted(BASELINES)]}')
 
 
 def make_actor(policy: str, grid_map: GridMap, indexer: HilbertIndexer,

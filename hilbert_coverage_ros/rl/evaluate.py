@@ -33,7 +33,7 @@ from typing import Optional
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.env import EnvConfig
 from hilbert_coverage_ros.env.episodes import evaluate, markdown_table
-from hilbert_coverage_ros.planners.baselines import BASELINES, make_baseline
+from hilbert_coverage_ros.planners.registry import BASELINES, make_baseline
 
 
 def int_list(text: str) -> list:

@@ -1,0 +1,80 @@
+# Copyright 2026 The hilbert_coverage_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The nearest-frontier baseline: each agent heads for its closest unvisited cell."""
+
+from hilbert_coverage_ros.core.grid import STAY
+from hilbert_coverage_ros.env import CoverageCore
+from hilbert_coverage_ros.planners.base import Baseline, Unjam
+import numpy as np
+from scipy.sparse.csgraph import breadth_first_order
+
+
+class NearestFrontier(Baseline):
+    """
+    Each agent goes to its closest unvisited cell (BFS distance) of the shared visited grid.
+
+    An unvisited 4-neighbour is taken directly (the last direction first, then N, S, E, W);
+    otherwise the agent keeps its target until someone visits it, then picks the closest
+    unvisited cell again. Agents may pick the same target: they do not communicate.
+    """
+
+    name = 'frontier'
+
+    def __init__(self, seed: int = 0) -> None:
+        """Seed the deadlock breaker."""
+        self.seed = seed
+
+    def reset(self, core: CoverageCore) -> None:
+        """Forget targets and tables."""
+        self.unjam = Unjam(self.seed)
+        m = core.num_envs * core.num_agents
+        self.target = np.full(m, -1, dtype=np.int64)
+        self.tables = np.full((m, core.cells_per_env), STAY, dtype=np.int8)
+        self.last = np.full(m, STAY, dtype=np.int64)
+
+    def act(self, core: CoverageCore) -> np.ndarray:
+        """Pick each agent's move."""
+        pos = core.pos
+        neighbours = pos[:, None] + core.deltas[None, :4]
+        open_new = (core.obstacle[neighbours] == 0) & ~core.is_visited(neighbours)
+        last_ok = (self.last < 4) & open_new[np.arange(len(pos)), np.minimum(self.last, 3)]
+        first_open = np.where(open_new.any(axis=1), open_new.argmax(axis=1), STAY)
+        act = np.where(last_ok, self.last, first_open)
+        far = np.flatnonzero(~open_new.any(axis=1))
+        if far.size:
+            lost = far[(self.target[far] < 0)
+                       | core.is_visited(np.maximum(self.target[far], 0))]
+            for slot in lost.tolist():
+                self._retarget(core, slot)
+            local = pos[far] - core.slot_env[far] * core.cells_per_env
+            act[far] = np.where(self.target[far] >= 0, self.tables[far, local], STAY)
+        self.last = self.unjam(core, act.astype(np.int64))
+        return self.last.reshape(core.num_envs, core.num_agents)
+
+    def _retarget(self, core: CoverageCore, slot: int) -> None:
+        b = slot // core.num_agents
+        layout = core.layouts[b]
+        base = b * core.cells_per_env
+        here = int(core.pos[slot]) - base
+        order, _ = breadth_first_order(layout.graph, int(layout.node_of[here]), directed=True,
+                                       return_predecessors=True)
+        cells = layout.lin_of_node[order]
+        unvisited = np.flatnonzero(~core.is_visited(cells + base))
+        if unvisited.size == 0:
+            self.target[slot] = -1
+            return
+        target = int(cells[unvisited[0]])
+        self.target[slot] = target + base
+        self.tables[slot] = layout.step_table(target)

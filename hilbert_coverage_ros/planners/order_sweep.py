@@ -1,0 +1,102 @@
+# Copyright 2026 The hilbert_coverage_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The order sweep: a cell order cut into contiguous segments, one swept by each agent."""
+
+from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
+from hilbert_coverage_ros.planners.base import Baseline, Unjam
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse.csgraph import shortest_path
+
+
+def segment_starts(free_count: int, num_agents: int) -> np.ndarray:
+    """Return the first order position of each of N contiguous, near-equal segments."""
+    return (np.arange(num_agents) * int(free_count)) // int(num_agents)
+
+
+def assign_segments(layout: MapLayout, agent_lin: np.ndarray, start_lin: np.ndarray) -> np.ndarray:
+    """
+    Return, per agent, the segment it sweeps: a minimum-total-BFS-distance assignment.
+
+    `agent_lin` and `start_lin` are padded flat cells of the agents and of the segment starts.
+    Agents that already stand on the segment starts keep them.
+    """
+    nodes = layout.node_of[agent_lin]
+    dist = shortest_path(layout.graph, method='D', unweighted=True, indices=nodes)
+    cost = dist[:, layout.node_of[start_lin]]
+    cost = np.where(np.isfinite(cost), cost, 1e9)
+    rows, cols = linear_sum_assignment(cost)
+    segment = np.empty(len(agent_lin), dtype=np.int64)
+    segment[rows] = cols
+    return segment
+
+
+class OrderSweep(Baseline):
+    """
+    Partition a cell order into N contiguous segments and sweep each with one agent.
+
+    Segments are assigned to agents by minimum total BFS distance from the agents' cells to the
+    segment starts. An agent moves toward the next unvisited cell of the order from its
+    pointer (directly when adjacent, else by BFS); once its segment is done it carries on along
+    the order into the following segments (cyclically), which helps the agents still sweeping.
+    """
+
+    name = 'order_sweep'
+
+    def order_of(self, layout: MapLayout) -> np.ndarray:
+        """Return the order to partition, as padded flat cells."""
+        raise NotImplementedError
+
+    def __init__(self, seed: int = 0) -> None:
+        """Seed the deadlock breaker."""
+        self.seed = seed
+
+    def reset(self, core: CoverageCore) -> None:
+        """Build the orders and assign the segments of every env of `core`."""
+        self.unjam = Unjam(self.seed)
+        self.guide = CurveGuide(core, self.order_of)
+        n, s = core.num_agents, core.cells_per_env
+        pointers = np.empty((core.num_envs, n), dtype=np.int64)
+        for b, layout in enumerate(core.layouts):
+            order = self.order_of(layout)
+            starts = segment_starts(len(order), n)
+            agents = core.pos[b * n:(b + 1) * n] - b * s
+            pointers[b] = starts[assign_segments(layout, agents, order[starts])]
+        self.guide.reset(pointers=pointers)
+
+    def act(self, core: CoverageCore) -> np.ndarray:
+        """Follow the order from each agent's pointer."""
+        act = self.unjam(core, self.guide.actions().reshape(-1))
+        return act.reshape(core.num_envs, core.num_agents)
+
+
+def boustrophedon_order(layout: MapLayout) -> np.ndarray:
+    """Return the free cells column by column, y up in even columns and down in odd ones."""
+    free = layout.free_pad.reshape(-1, layout.row)[layout.pad:layout.pad + layout.height,
+                                                   layout.pad:layout.pad + layout.width]
+    ys, xs = np.nonzero(free)
+    key_y = np.where(xs % 2 == 0, ys, -ys)
+    order = np.lexsort((key_y, xs))
+    return (ys[order] + layout.pad) * layout.row + xs[order] + layout.pad
+
+
+class Boustrophedon(OrderSweep):
+    """Boustrophedon partition: segments of the column-wise lawn-mower order (strips)."""
+
+    name = 'boustrophedon'
+
+    def order_of(self, layout: MapLayout) -> np.ndarray:
+        """Return the lawn-mower order."""
+        return boustrophedon_order(layout)
