@@ -36,7 +36,7 @@ from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.nodes.common import MapParams
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
-from hilbert_coverage_ros.planners.planning import BASELINE_PREFIX
+from hilbert_coverage_ros.planners.actions import BASELINE_PREFIX
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
 import numpy as np
 

@@ -14,7 +14,8 @@
 
 """keep_apart: blocked cells, the deadlock rule, the bridge's conflict test, closest approach."""
 
-from hilbert_coverage_ros.planners.planning import CoveragePlanner, FrontierActor
+from hilbert_coverage_ros.planners.nearest_frontier import FrontierActions
+from hilbert_coverage_ros.planners.robot_planner import RobotPlanner
 from hilbert_coverage_ros.robots import keep_apart
 from hilbert_coverage_ros.robots.keep_apart import Neighbour, plan_constraints
 import numpy as np
@@ -124,8 +125,8 @@ def test_two_robots_wanting_each_others_cells_in_a_corridor_pass_by_the_pocket()
     free = np.zeros((2, 7), dtype=bool)
     free[0, :] = True
     free[1, 3] = True
-    planners = [CoveragePlanner(free, FrontierActor(free), horizon=8, stall_steps=1,
-                                replan_period_s=1.0) for _ in range(2)]
+    planners = [RobotPlanner(free, FrontierActions(free), horizon=8, stall_steps=1,
+                             replan_period_s=1.0) for _ in range(2)]
     for planner, end in zip(planners, (6, 0), strict=True):
         visited = free.copy()
         visited[0, end] = False  # robot 0 has the east end left to cover, robot 1 the west

@@ -18,7 +18,7 @@ Planner node: odometry and shared coverage -> a plan of cell centres from the co
 Odometry poses are read as map-frame positions: the simulated robots' `odom` frames coincide with
 `map` (REP 105 with an identity map -> odom transform). Re-planning is driven by odometry: on the
 first pose, when the robot leaves the plan, when it reaches the plan's end, and every
-`replan_period_s` (see planning.CoveragePlanner).
+`replan_period_s` (see robot_planner.RobotPlanner).
 
 Keeping apart (`keep_apart`, for a robot in a numbered namespace such as /robot_3): the planner
 reads the other robots' poses from the monitor's `/swarm/poses` (a few hertz, one message for the
@@ -38,7 +38,8 @@ from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
-from hilbert_coverage_ros.planners.planning import CoveragePlanner, locate, make_actor
+from hilbert_coverage_ros.planners.actions import make_action_source
+from hilbert_coverage_ros.planners.robot_planner import locate, RobotPlanner
 from hilbert_coverage_ros.robots.keep_apart import (
     clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
     reserved_cells, swarm_member, SWARM_POSES_TOPIC)
@@ -58,9 +59,9 @@ class PlannerParams(MapParams):
     """Parameters of the planner (the map fields come from MapParams)."""
 
     policy: str = param(
-        'hppo_dir', "shipped policy name or path, or 'baseline:<name>' (planning.make_actor); "
-        "the default is H-PPO with the curve-direction feature (policies/hppo_dir), 'hppo' the "
-        "paper's variant")
+        'hppo_dir', "shipped policy name or path, or 'baseline:<name>' "
+        '(actions.make_action_source); the default is H-PPO with the curve-direction feature '
+        "(policies/hppo_dir), 'hppo' the paper's variant")
     policy_seed: int = param(0, "seed of the 'baseline:random' walk", lo=0, hi=INT64_MAX)
     horizon_cells: int = param(8, 'moves per plan', lo=1, hi=MAX_PLAN_CELLS)
     stall_steps: int = param(3, 'policy steps without a new cell before the BFS detour',
@@ -101,8 +102,8 @@ class PlannerNode:
         self.params = p = declare_params(node, PlannerParams)
         self.map = map_from_params(p)
         indexer = HilbertIndexer(self.map.free_mask)
-        self.planner = CoveragePlanner(
-            self.map.free_mask, make_actor(p.policy, self.map, indexer, p.policy_seed),
+        self.planner = RobotPlanner(
+            self.map.free_mask, make_action_source(p.policy, self.map, indexer, p.policy_seed),
             horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s)
         self.waypoints_pub = node.create_publisher(msgs.Path, 'waypoints', qos.PLAN)
         node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),

@@ -12,13 +12,31 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The team-level baseline over a batched `CoverageCore`, its deadlock breaker and episode loop."""
+"""
+The planners' two seams, a team's Baseline and one robot's ActionSource, and the baselines' loop.
 
-from typing import Optional
+A Baseline acts on a batched `CoverageCore`; Unjam and run_baseline serve every baseline.
+"""
 
-from hilbert_coverage_ros.core.grid import STAY
+from typing import Optional, Protocol
+
+from hilbert_coverage_ros.core.grid import GridMap, STAY
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
 import numpy as np
+
+
+class ActionSource(Protocol):
+    """
+    Chooses one action (grid.ACTION_DELTAS index) for the robot standing at `cell` (x, y).
+
+    `visited` is the visited mask of the model being rolled forward. A source with state along
+    the way (a pointer into a cell order) exposes it as the attribute `pointer` (see
+    rollout.RollOutState).
+    """
+
+    def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
+        """Return the action for the robot at `cell`."""
 
 
 class Baseline:
@@ -38,6 +56,12 @@ class Baseline:
 
     def act(self, core: CoverageCore) -> np.ndarray:
         """Return the actions (B, N) int64 for the current state of `core`."""
+        raise NotImplementedError
+
+    @classmethod
+    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
+                      seed: int = 0) -> ActionSource:
+        """Return the one-robot form (a planner's ``baseline:NAME``) on `grid_map`, `indexer`."""
         raise NotImplementedError
 
 

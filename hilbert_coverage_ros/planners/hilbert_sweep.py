@@ -14,8 +14,11 @@
 
 """The Hilbert-partition sweep baseline: an order sweep of the obstacle-aware Hilbert order."""
 
+from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import MapLayout
-from hilbert_coverage_ros.planners.order_sweep import OrderSweep
+from hilbert_coverage_ros.planners.base import ActionSource
+from hilbert_coverage_ros.planners.order_sweep import OrderActions, OrderSweep
 import numpy as np
 
 
@@ -27,3 +30,9 @@ class HilbertSweep(OrderSweep):
     def order_of(self, layout: MapLayout) -> np.ndarray:
         """Return the obstacle-aware Hilbert order."""
         return layout.order
+
+    @classmethod
+    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
+                      seed: int = 0) -> ActionSource:
+        """Follow the obstacle-aware Hilbert order `indexer` gives `grid_map`."""
+        return OrderActions(grid_map.free_mask, indexer.cells)

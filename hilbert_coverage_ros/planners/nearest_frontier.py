@@ -14,9 +14,11 @@
 
 """The nearest-frontier baseline: each agent heads for its closest unvisited cell."""
 
-from hilbert_coverage_ros.core.grid import STAY
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
-from hilbert_coverage_ros.planners.base import Baseline, Unjam
+from hilbert_coverage_ros.planners.base import ActionSource, Baseline, Unjam
+from hilbert_coverage_ros.planners.rollout import route_to_nearest_unvisited
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
@@ -63,6 +65,12 @@ class NearestFrontier(Baseline):
         self.last = self.unjam(core, act.astype(np.int64))
         return self.last.reshape(core.num_envs, core.num_agents)
 
+    @classmethod
+    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
+                      seed: int = 0) -> ActionSource:
+        """Head for the nearest unvisited cell of `grid_map`."""
+        return FrontierActions(grid_map.free_mask)
+
     def _retarget(self, core: CoverageCore, slot: int) -> None:
         b = slot // core.num_agents
         layout = core.layouts[b]
@@ -78,3 +86,19 @@ class NearestFrontier(Baseline):
         target = int(cells[unvisited[0]])
         self.target[slot] = target + base
         self.tables[slot] = layout.step_table(target)
+
+
+class FrontierActions:
+    """An ActionSource without learning: the first move toward the nearest unvisited cell."""
+
+    def __init__(self, free_mask: np.ndarray) -> None:
+        """Move over `free_mask`."""
+        self.free_mask = np.asarray(free_mask, dtype=bool)
+
+    def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
+        """Return the first move of a BFS route to the nearest unvisited cell (stay if none)."""
+        route = route_to_nearest_unvisited(self.free_mask, visited, cell)
+        if not len(route):
+            return STAY
+        step = route[0] - np.asarray(cell, dtype=np.int64)
+        return int(np.flatnonzero(np.all(ACTION_DELTAS == step, axis=1))[0])

@@ -14,8 +14,13 @@
 
 """The order sweep: a cell order cut into contiguous segments, one swept by each agent."""
 
+from typing import Optional
+
+from hilbert_coverage_ros import env
+from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
-from hilbert_coverage_ros.planners.base import Baseline, Unjam
+from hilbert_coverage_ros.planners.base import ActionSource, Baseline, Unjam
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import shortest_path
@@ -82,6 +87,34 @@ class OrderSweep(Baseline):
         return act.reshape(core.num_envs, core.num_agents)
 
 
+class OrderActions:
+    """
+    An ActionSource without learning: follow a cell order (env.curve_guided_action).
+
+    The robot moves toward the first unvisited cell at or after its pointer in the order
+    (cyclically), directly or by BFS, and the pointer only moves on; it starts at the robot's
+    first cell. The swarm's start cells (orchestrator.start_cells) begin each robot's own
+    segment of the order, as OrderSweep assigns them.
+    """
+
+    def __init__(self, free_mask: np.ndarray, order_cells: np.ndarray) -> None:
+        """Follow `order_cells` ((F, 2) x, y: every free cell of `free_mask` once)."""
+        self.free_mask = np.asarray(free_mask, dtype=bool)
+        self.order_cells = np.asarray(order_cells, dtype=np.int64)
+        self.rank = np.full(self.free_mask.shape, -1, dtype=np.int64)
+        self.rank[self.order_cells[:, 1], self.order_cells[:, 0]] = np.arange(len(order_cells))
+        self.pointer: Optional[int] = None
+
+    def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
+        """Return the move toward the next unvisited cell of the order."""
+        x, y = int(cell[0]), int(cell[1])
+        if self.pointer is None:
+            self.pointer = int(self.rank[y, x])
+        action, self.pointer = env.curve_guided_action(
+            self.free_mask, visited, self.order_cells, (x, y), self.pointer)
+        return int(action)
+
+
 def boustrophedon_order(layout: MapLayout) -> np.ndarray:
     """Return the free cells column by column, y up in even columns and down in odd ones."""
     free = layout.free_pad.reshape(-1, layout.row)[layout.pad:layout.pad + layout.height,
@@ -100,3 +133,12 @@ class Boustrophedon(OrderSweep):
     def order_of(self, layout: MapLayout) -> np.ndarray:
         """Return the lawn-mower order."""
         return boustrophedon_order(layout)
+
+    @classmethod
+    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
+                      seed: int = 0) -> ActionSource:
+        """Follow the lawn-mower order of `grid_map`."""
+        layout = MapLayout(grid_map, pad=0)
+        flat = boustrophedon_order(layout)
+        return OrderActions(grid_map.free_mask,
+                            np.stack([flat % layout.row, flat // layout.row], axis=1))

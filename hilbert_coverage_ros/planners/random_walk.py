@@ -12,10 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The random-walk baseline: every agent moves N, S, E or W uniformly at random."""
+"""The random-walk baseline: uniformly random moves, for a team and for one robot."""
 
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
+from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
-from hilbert_coverage_ros.planners.base import Baseline
+from hilbert_coverage_ros.planners.base import ActionSource, Baseline
 import numpy as np
 
 
@@ -36,3 +38,21 @@ class RandomWalk(Baseline):
     def act(self, core: CoverageCore) -> np.ndarray:
         """Draw one move per agent."""
         return self.rng.integers(0, 4, size=(core.num_envs, core.num_agents))
+
+    @classmethod
+    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
+                      seed: int = 0) -> ActionSource:
+        """Draw uniformly random actions, seeded with `seed`."""
+        return RandomActions(seed)
+
+
+class RandomActions:
+    """An ActionSource without learning: a uniformly random action, seeded."""
+
+    def __init__(self, seed: int) -> None:
+        """Draw actions from a generator seeded with `seed`."""
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
+        """Return a random action."""
+        return int(self.rng.integers(len(ACTION_DELTAS)))
