@@ -17,10 +17,8 @@
 from typing import Optional
 
 from hilbert_coverage_ros import env
-from hilbert_coverage_ros.core.grid import GridMap
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
-from hilbert_coverage_ros.planners.base import ActionSource, Baseline, Unjam
+from hilbert_coverage_ros.planners.base import Baseline, Unjam
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import shortest_path
@@ -113,32 +111,3 @@ class OrderActions:
         action, self.pointer = env.curve_guided_action(
             self.free_mask, visited, self.order_cells, (x, y), self.pointer)
         return int(action)
-
-
-def boustrophedon_order(layout: MapLayout) -> np.ndarray:
-    """Return the free cells column by column, y up in even columns and down in odd ones."""
-    free = layout.free_pad.reshape(-1, layout.row)[layout.pad:layout.pad + layout.height,
-                                                   layout.pad:layout.pad + layout.width]
-    ys, xs = np.nonzero(free)
-    key_y = np.where(xs % 2 == 0, ys, -ys)
-    order = np.lexsort((key_y, xs))
-    return (ys[order] + layout.pad) * layout.row + xs[order] + layout.pad
-
-
-class Boustrophedon(OrderSweep):
-    """Boustrophedon partition: segments of the column-wise lawn-mower order (strips)."""
-
-    name = 'boustrophedon'
-
-    def order_of(self, layout: MapLayout) -> np.ndarray:
-        """Return the lawn-mower order."""
-        return boustrophedon_order(layout)
-
-    @classmethod
-    def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
-                      seed: int = 0) -> ActionSource:
-        """Follow the lawn-mower order of `grid_map`."""
-        layout = MapLayout(grid_map, pad=0)
-        flat = boustrophedon_order(layout)
-        return OrderActions(grid_map.free_mask,
-                            np.stack([flat % layout.row, flat // layout.row], axis=1))

@@ -15,9 +15,9 @@
 """The baselines by name: ``rl.evaluate --baseline NAME`` and a planner's ``baseline:NAME``."""
 
 from hilbert_coverage_ros.planners.base import Baseline
+from hilbert_coverage_ros.planners.boustrophedon import Boustrophedon
 from hilbert_coverage_ros.planners.hilbert_sweep import HilbertSweep
 from hilbert_coverage_ros.planners.nearest_frontier import NearestFrontier
-from hilbert_coverage_ros.planners.order_sweep import Boustrophedon
 from hilbert_coverage_ros.planners.random_walk import RandomWalk
 
 # One line a baseline; the order is that of ``--baseline all`` and of the CLI's help.
