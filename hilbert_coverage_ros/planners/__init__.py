@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Planners: the non-learned baselines, the curve guide and the per-robot plan roll-out."""
+"""Planners: the baselines (base, one module each, registry), the curve guide, a robot planner."""
