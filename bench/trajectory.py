@@ -30,7 +30,7 @@ import time
 
 from hilbert_coverage_ros.core.grid import cell_to_point
 from hilbert_coverage_ros.core.hilbert import curve
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling, speed_profile
 import numpy as np
 
 LIMITS = {'v_max': 0.8, 'a_max': 0.5, 'omega_max': 1.0}  # the paper's Spot limits
@@ -55,7 +55,7 @@ def _best_ms(points, repeats, **kwargs):
     wall = cpu = float('inf')
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        result = trajectory.time_parameterize(points, **LIMITS, **kwargs)
+        result = sampling.time_parameterize(points, **LIMITS, **kwargs)
         wall = min(wall, (time.perf_counter() - start) * 1e3)
         cpu = min(cpu, (time.process_time() - start_cpu) * 1e3)
     return wall, cpu, result
@@ -68,13 +68,13 @@ def main() -> None:
     args = parser.parse_args()
     cells = curve(64, 64)
     # Warm-up: toppra's import (scipy, matplotlib) is paid once per process, not per call.
-    trajectory.time_parameterize(cell_to_point(cells[:4], 1.0), **LIMITS)
+    sampling.time_parameterize(cell_to_point(cells[:4], 1.0), **LIMITS)
     rows = []
     for kind in ('hilbert', 'varied'):
         for n in SIZES:
             points = cell_to_point(cells[:n], 1.0) if kind == 'hilbert' else varied_path(n)
-            for corner in trajectory.CORNERS:
-                for method in trajectory.METHODS:
+            for corner in speed_profile.CORNERS:
+                for method in speed_profile.METHODS:
                     wall, cpu, tr = _best_ms(points, args.repeats, method=method,
                                              corner=corner, fillet_radius=FILLET_M[kind])
                     rows.append({'path': kind, 'waypoints': n, 'corner': corner,
@@ -88,7 +88,7 @@ def main() -> None:
               f'{r["wall_ms"]:>9.2f} {r["cpu_ms"]:>9.2f} {r["duration_s"]:>11.3f} '
               f'{r["samples"]:>8}')
     ratios = {}
-    for kind, n, corner in itertools.product(('hilbert', 'varied'), SIZES, trajectory.CORNERS):
+    for kind, n, corner in itertools.product(('hilbert', 'varied'), SIZES, speed_profile.CORNERS):
         case = {r['method']: r for r in rows
                 if (r['path'], r['waypoints'], r['corner']) == (kind, n, corner)}
         top, fb = case['toppra'], case['forward_backward']

@@ -14,10 +14,7 @@
 
 """Time parameterisation: the pinned public path of :mod:`hilbert_coverage_ros.motion`."""
 
-from hilbert_coverage_ros.motion.trajectory import (
-    cells_to_path, manhattan_path, resample_path, Se2Trajectory, time_parameterize,
-)
+from hilbert_coverage_ros.motion.path import manhattan_path
+from hilbert_coverage_ros.motion.sampling import Se2Trajectory, time_parameterize
 
-__all__ = [
-    'Se2Trajectory', 'cells_to_path', 'manhattan_path', 'resample_path', 'time_parameterize',
-]
+__all__ = ['Se2Trajectory', 'manhattan_path', 'time_parameterize']

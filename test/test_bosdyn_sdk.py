@@ -19,7 +19,7 @@ import math
 import subprocess
 import sys
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots.safety import KeepOutZone
 from hilbert_coverage_ros.robots.sdk import SpotSdk
 from hilbert_coverage_ros.robots.spot import bosdyn_sdk
@@ -79,7 +79,7 @@ def test_command_protobuf_carries_the_timed_poses():
         assert duration_to_seconds(point.time_since_reference) == pytest.approx(row[0])
         assert point.pose.position.x == pytest.approx(row[1])
         assert point.pose.position.y == pytest.approx(row[2])
-        assert point.pose.angle == pytest.approx(trajectory.wrap_angle(row[3]))
+        assert point.pose.angle == pytest.approx(wrap_angle(row[3]))
     params = spot_command_pb2.MobilityParams()
     assert command.synchronized_command.mobility_command.params.Unpack(params)
     with pytest.raises(ValueError, match='frame'):

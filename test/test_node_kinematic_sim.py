@@ -14,7 +14,7 @@
 
 """The kinematic simulator on SimNode: topics, frames, rate, tracking, stop, drift, rejections."""
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.nodes import kinematic_sim as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.runtime import msgs
@@ -35,8 +35,8 @@ class Graph(NodeGraph):
         self.truth = self.record(msgs.Odometry, 'ground_truth')
 
     def send(self, points, frame_id='odom'):
-        traj = trajectory.time_parameterize(np.asarray(points, float), v_max=0.8, a_max=0.5,
-                                            omega_max=0.9)
+        traj = sampling.time_parameterize(np.asarray(points, float), v_max=0.8, a_max=0.5,
+                                          omega_max=0.9)
         msg = msgs.multi_dof_joint_trajectory(traj.t, traj.x, traj.y, traj.theta, traj.vx,
                                               traj.vy, traj.omega, self.executor.now_ns,
                                               frame_id=frame_id)

@@ -14,7 +14,7 @@
 
 """The Spot bridge on SimNode: forwarding, watchdog stops, keep-out drops, rejections, status."""
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.nodes import spot_bridge as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
@@ -44,8 +44,8 @@ class Graph(NodeGraph):
         self.odom.publish(msgs.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.executor.now_ns))
 
     def plan(self, points, frame_id='map', v_max=0.8):
-        traj = trajectory.time_parameterize(np.asarray(points, float), v_max=v_max, a_max=0.5,
-                                            omega_max=0.9)
+        traj = sampling.time_parameterize(np.asarray(points, float), v_max=v_max, a_max=0.5,
+                                          omega_max=0.9)
         return traj, msgs.multi_dof_joint_trajectory(
             traj.t, traj.x, traj.y, traj.theta, traj.vx, traj.vy, traj.omega,
             self.executor.now_ns, frame_id=frame_id)

@@ -16,7 +16,7 @@
 
 import dataclasses
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.nodes import trajectory as node_module
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryNode, TrajectoryParams
 from hilbert_coverage_ros.runtime import msgs
@@ -135,7 +135,7 @@ def test_bad_waypoints_are_rejected_with_a_warning_and_never_published():
 
 def test_a_failing_callback_is_logged_and_the_node_keeps_running(monkeypatch):
     graph = Graph()
-    monkeypatch.setattr(trajectory, 'time_parameterize', raising(RuntimeError('solver crashed')))
+    monkeypatch.setattr(sampling, 'time_parameterize', raising(RuntimeError('solver crashed')))
     graph.send(graph.plan(L_PLAN))
     errors = graph.log('ERROR')
     assert len(errors) == 1 and 'RuntimeError: solver crashed' in errors[0]

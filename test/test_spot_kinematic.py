@@ -15,7 +15,7 @@
 """Tests for the kinematic Spot model behind the SDK stub."""
 
 from hilbert_coverage_ros.core.grid import cell_to_point
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.robots.safety import KeepOutZone
 from hilbert_coverage_ros.robots.sdk import SpotSdk
 from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
@@ -28,8 +28,8 @@ CELLS = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 2], [1, 2], [2, 2], [2, 1]
 
 def _plan(resolution=2.0, **kwargs):
     points = cell_to_point(CELLS, resolution)
-    return points, trajectory.time_parameterize(points, v_max=0.8, a_max=0.5, omega_max=0.9,
-                                                **kwargs)
+    return points, sampling.time_parameterize(points, v_max=0.8, a_max=0.5, omega_max=0.9,
+                                              **kwargs)
 
 
 def _ready(config=None, zones=(), start=(1.0, 1.0, 0.0)):
@@ -105,7 +105,7 @@ def test_keep_out_zone_refuses_a_command_that_enters_it():
 
 def test_keep_out_zone_stops_the_base_before_entry():
     points = np.array([[1.0, 1.0], [9.0, 1.0]])
-    tr = trajectory.time_parameterize(points, v_max=1.2, a_max=0.8, omega_max=1.0)
+    tr = sampling.time_parameterize(points, v_max=1.2, a_max=0.8, omega_max=1.0)
     spot = _ready(start=(1.0, 1.0, 0.0))
     assert spot.send_se2_trajectory(tr.timed_poses(), spot.now, 'odom').accepted
     _run(spot, 2.5)
@@ -208,8 +208,8 @@ def test_drift_and_noise_are_seeded_and_separate_odometry_from_truth():
 
 
 def test_stop_brings_the_base_to_rest_within_acceleration_limits():
-    tr = trajectory.time_parameterize([[1.0, 1.0], [9.0, 1.0]], v_max=1.2, a_max=0.8,
-                                      omega_max=1.0)
+    tr = sampling.time_parameterize([[1.0, 1.0], [9.0, 1.0]], v_max=1.2, a_max=0.8,
+                                    omega_max=1.0)
     config = KinematicConfig()
     spot = _ready(config, start=(1.0, 1.0, 0.0))
     spot.send_se2_trajectory(tr.timed_poses(), spot.now, 'odom')

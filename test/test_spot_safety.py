@@ -14,7 +14,7 @@
 
 """Tests for the bridge safety logic: keep-out zones, the watchdog, trajectory checks."""
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.robots import safety
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -46,8 +46,8 @@ def test_violation_reports_the_earliest_index_over_zones():
 
 
 def test_violation_accepts_trajectories_and_timed_poses():
-    tr = trajectory.time_parameterize([[0.0, 3.0], [6.0, 3.0]], v_max=1.0, a_max=1.0,
-                                      omega_max=1.0)
+    tr = sampling.time_parameterize([[0.0, 3.0], [6.0, 3.0]], v_max=1.0, a_max=1.0,
+                                    omega_max=1.0)
     index = safety.keep_out_violation(tr, [SQUARE])
     assert index is not None and tr.x[index] >= 2.0 and tr.x[index - 1] < 2.0
     assert safety.keep_out_violation(tr.timed_poses(), [SQUARE]) == index
@@ -102,8 +102,8 @@ def _poses(t, x, y, theta):
 
 
 def test_validate_accepts_a_parameterised_trajectory():
-    tr = trajectory.time_parameterize([[0, 0], [2, 0], [2, 2]], v_max=0.8, a_max=0.5,
-                                      omega_max=1.0)
+    tr = sampling.time_parameterize([[0, 0], [2, 0], [2, 2]], v_max=0.8, a_max=0.5,
+                                    omega_max=1.0)
     out = safety.validate_se2_trajectory(tr.timed_poses(), 'vision', v_max=0.8, omega_max=1.0)
     assert out.shape == (tr.t.size, 4)
 

@@ -12,12 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for waypoint -> SE(2) trajectory conversion and the discrete Spot primitives."""
+"""Tests for waypoint -> SE(2) trajectory conversion: path, speed profile and sampling."""
 
 import math
 
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, cell_to_point, point_to_cell
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling, speed_profile
+from hilbert_coverage_ros.motion.path import manhattan_path, wrap_angle
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
@@ -45,7 +46,7 @@ def _finite_differences(tr):
     dt = np.diff(tr.t)
     speed = np.hypot(np.diff(tr.x), np.diff(tr.y)) / dt
     accel = np.hypot(np.diff(tr.vx), np.diff(tr.vy)) / dt
-    turn_rate = np.abs(trajectory.wrap_angle(np.diff(tr.theta))) / dt
+    turn_rate = np.abs(wrap_angle(np.diff(tr.theta))) / dt
     return speed, accel, turn_rate
 
 
@@ -73,10 +74,10 @@ def _check_trajectory(tr, cells, limits, dt=0.02):
 
 
 @settings(max_examples=30, deadline=None)
-@given(walk=manhattan_walks(), method=st.sampled_from(trajectory.METHODS))
+@given(walk=manhattan_walks(), method=st.sampled_from(speed_profile.METHODS))
 def test_stop_corners_stay_within_limits_and_cells(walk, method):
     cells, limits = walk
-    tr = trajectory.time_parameterize(cell_to_point(cells, RES), method=method, **limits)
+    tr = sampling.time_parameterize(cell_to_point(cells, RES), method=method, **limits)
     _check_trajectory(tr, cells, limits)
     # The heading changes only while the base stands still.
     turning = tr.omega != 0
@@ -96,15 +97,15 @@ def _rest_to_rest_time(amount, v_max, a_max):
 
 
 @settings(max_examples=25, deadline=None)
-@given(walk=manhattan_walks(), method=st.sampled_from(trajectory.METHODS),
+@given(walk=manhattan_walks(), method=st.sampled_from(speed_profile.METHODS),
        step_deg=st.sampled_from([15.0, 30.0, 45.0]), linear=st.sampled_from([None, 0.25, 0.35]))
 def test_discrete_steps_stay_within_limits_and_each_piece_starts_at_rest(walk, method, step_deg,
                                                                          linear):
     cells, limits = walk
     step = math.radians(step_deg)
-    alpha = trajectory.DEFAULT_ALPHA_MAX
-    tr = trajectory.time_parameterize(cell_to_point(cells, RES), method=method,
-                                      heading_step_rad=step, linear_step_m=linear, **limits)
+    alpha = sampling.DEFAULT_ALPHA_MAX
+    tr = sampling.time_parameterize(cell_to_point(cells, RES), method=method,
+                                    heading_step_rad=step, linear_step_m=linear, **limits)
     _check_trajectory(tr, cells, limits)
     turning = tr.omega != 0
     assert (tr.vx[turning] == 0).all() and (tr.vy[turning] == 0).all()
@@ -116,15 +117,15 @@ def test_discrete_steps_stay_within_limits_and_each_piece_starts_at_rest(walk, m
         assert speed.max() <= math.sqrt(limits['a_max'] * linear) * (1 + 1e-6)
 
 
-@pytest.mark.parametrize('method', trajectory.METHODS)
+@pytest.mark.parametrize('method', speed_profile.METHODS)
 def test_turns_are_split_into_30_degree_rest_to_rest_pieces(method):
     """A 90-degree turn is 3 turns of 30 degrees, a reversal 6, each from rest to rest."""
     omega, alpha, step = 1.5, 2.0, math.radians(30.0)
     limits = dict(LIMITS, omega_max=omega, alpha_max=alpha, method=method)
     pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 0.5]]  # +90 deg, then a reversal
     lines = sum(_rest_to_rest_time(d, 0.8, 0.5) for d in (1.0, 1.0, 0.5))
-    continuous = trajectory.time_parameterize(pts, **limits)
-    stepped = trajectory.time_parameterize(pts, **limits, heading_step_rad=step)
+    continuous = sampling.time_parameterize(pts, **limits)
+    stepped = sampling.time_parameterize(pts, **limits, heading_step_rad=step)
     turns = [_rest_to_rest_time(a, omega, alpha) for a in (math.pi / 2, math.pi)]
     assert continuous.duration == pytest.approx(lines + sum(turns), rel=0.02)
     pieces = 9 * _rest_to_rest_time(step, omega, alpha)  # 3 + 6 turns of 30 degrees
@@ -133,36 +134,36 @@ def test_turns_are_split_into_30_degree_rest_to_rest_pieces(method):
     assert np.abs(continuous.omega).max() == pytest.approx(omega)
     assert np.abs(stepped.omega).max() <= math.sqrt(alpha * step) * (1 + 1e-6)
     # 0.25 m steps: 2.5 m of segments in 4 + 4 + 2 steps from rest to rest.
-    walked = trajectory.time_parameterize(pts, **limits, heading_step_rad=step,
-                                          linear_step_m=0.25)
+    walked = sampling.time_parameterize(pts, **limits, heading_step_rad=step,
+                                        linear_step_m=0.25)
     assert walked.duration == pytest.approx(10 * _rest_to_rest_time(0.25, 0.8, 0.5) + pieces,
                                             rel=0.02)
 
 
 @settings(max_examples=25, deadline=None)
-@given(walk=manhattan_walks(), method=st.sampled_from(trajectory.METHODS),
+@given(walk=manhattan_walks(), method=st.sampled_from(speed_profile.METHODS),
        fraction=st.floats(0.1, 1.0))
 def test_fillet_corners_stay_within_limits_and_cells(walk, method, fraction):
     cells, limits = walk
-    tr = trajectory.time_parameterize(cell_to_point(cells, RES), method=method,
-                                      corner='fillet', fillet_radius=fraction * RES / 2,
-                                      **limits)
+    tr = sampling.time_parameterize(cell_to_point(cells, RES), method=method,
+                                    corner='fillet', fillet_radius=fraction * RES / 2,
+                                    **limits)
     _check_trajectory(tr, cells, limits)
 
 
 @settings(max_examples=25, deadline=None)
-@given(walk=manhattan_walks(), corner=st.sampled_from(trajectory.CORNERS))
+@given(walk=manhattan_walks(), corner=st.sampled_from(speed_profile.CORNERS))
 def test_toppra_is_never_slower_than_forward_backward(walk, corner):
     cells, limits = walk
     points = cell_to_point(cells, RES)
     kwargs = dict(limits, corner=corner, fillet_radius=0.4)
-    fast = trajectory.time_parameterize(points, method='toppra', **kwargs)
-    ref = trajectory.time_parameterize(points, method='forward_backward', **kwargs)
+    fast = sampling.time_parameterize(points, method='toppra', **kwargs)
+    ref = sampling.time_parameterize(points, method='forward_backward', **kwargs)
     assert fast.method == 'toppra' and not fast.fallback
     assert fast.duration <= 1.01 * ref.duration
 
 
-@pytest.mark.parametrize('corner', trajectory.CORNERS)
+@pytest.mark.parametrize('corner', speed_profile.CORNERS)
 def test_toppra_on_a_varied_path_matches_forward_backward(corner):
     """Segments of all different lengths (no repeated stretch): one TOPP-RA for them all."""
     rng = np.random.default_rng(7)
@@ -171,8 +172,8 @@ def test_toppra_on_a_varied_path_matches_forward_backward(corner):
     moves[0::2, 0], moves[1::2, 1] = step[0::2], step[1::2]
     points = np.vstack([[0.0, 0.0], np.cumsum(moves, axis=0)])
     kwargs = dict(LIMITS, corner=corner, fillet_radius=0.15)
-    fast = trajectory.time_parameterize(points, method='toppra', **kwargs)
-    ref = trajectory.time_parameterize(points, method='forward_backward', **kwargs)
+    fast = sampling.time_parameterize(points, method='toppra', **kwargs)
+    ref = sampling.time_parameterize(points, method='forward_backward', **kwargs)
     assert fast.method == 'toppra' and not fast.fallback
     assert fast.duration <= 1.01 * ref.duration
     assert fast.duration == pytest.approx(ref.duration, rel=0.01)
@@ -182,11 +183,11 @@ def test_toppra_on_a_varied_path_matches_forward_backward(corner):
 
 
 @pytest.mark.parametrize('length', [0.1, 0.9, 1.28, 3.0, 17.0])
-@pytest.mark.parametrize('method', trajectory.METHODS)
+@pytest.mark.parametrize('method', speed_profile.METHODS)
 def test_straight_segment_matches_trapezoid(length, method):
     v, a = 0.8, 0.5
-    tr = trajectory.time_parameterize([[0.0, 0.0], [length, 0.0]], method=method,
-                                      v_max=v, a_max=a, omega_max=1.0)
+    tr = sampling.time_parameterize([[0.0, 0.0], [length, 0.0]], method=method,
+                                    v_max=v, a_max=a, omega_max=1.0)
     if length >= v * v / a:
         expected = length / v + v / a
     else:
@@ -198,8 +199,8 @@ def test_straight_segment_matches_trapezoid(length, method):
 def test_turn_in_place_matches_its_trapezoid():
     omega, alpha = 1.0, 2.0
     pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
-    straight = trajectory.time_parameterize(pts[:2], **LIMITS)
-    tr = trajectory.time_parameterize(pts, **LIMITS, alpha_max=alpha)
+    straight = sampling.time_parameterize(pts[:2], **LIMITS)
+    tr = sampling.time_parameterize(pts, **LIMITS, alpha_max=alpha)
     turn = math.pi / 2
     expected = turn / omega + omega / alpha
     assert tr.duration == pytest.approx(2 * straight.duration + expected, rel=0.02)
@@ -209,8 +210,8 @@ def test_turn_in_place_matches_its_trapezoid():
 def test_fillet_is_faster_than_stopping_and_bounds_arc_speed():
     cells = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [1, 2]])
     points = cell_to_point(cells, 2.0)
-    stop = trajectory.time_parameterize(points, **LIMITS)
-    fillet = trajectory.time_parameterize(points, **LIMITS, corner='fillet', fillet_radius=1.0)
+    stop = sampling.time_parameterize(points, **LIMITS)
+    fillet = sampling.time_parameterize(points, **LIMITS, corner='fillet', fillet_radius=1.0)
     assert fillet.duration < stop.duration
     on_arc = np.abs(fillet.omega) > 0
     assert on_arc.any()
@@ -221,31 +222,23 @@ def test_fillet_is_faster_than_stopping_and_bounds_arc_speed():
 
 def test_collinear_vertices_do_not_stop_the_base():
     points = cell_to_point(np.array([[0, 0], [1, 0], [2, 0], [3, 0]]), RES)
-    through = trajectory.time_parameterize(points, **LIMITS)
-    direct = trajectory.time_parameterize(points[[0, -1]], **LIMITS)
+    through = sampling.time_parameterize(points, **LIMITS)
+    direct = sampling.time_parameterize(points[[0, -1]], **LIMITS)
     assert through.duration == pytest.approx(direct.duration)
 
 
 def test_manhattan_path_inserts_x_first_l_corners_and_drops_duplicates():
-    path = trajectory.manhattan_path([[0, 0], [0, 0], [2, 1], [2, 1], [2, 3]])
+    path = manhattan_path([[0, 0], [0, 0], [2, 1], [2, 1], [2, 3]])
     np.testing.assert_array_equal(path, [[0, 0], [2, 0], [2, 1], [2, 3]])
-
-
-def test_resample_keeps_vertices_and_never_cuts_corners():
-    out = trajectory.resample_path([[0, 0], [1, 1]], 0.3)
-    assert (out[:, 0] == 1.0).sum() >= 1 and [1.0, 0.0] in out.tolist()
-    assert ((out[:, 1] == 0.0) | (out[:, 0] == 1.0)).all()
-    steps = np.abs(np.diff(out, axis=0)).sum(axis=1)
-    assert steps.max() <= 0.3 + 1e-12
 
 
 def test_toppra_failure_falls_back_to_forward_backward(monkeypatch):
     points = cell_to_point(np.array([[0, 0], [3, 0], [3, 2]]), RES)
-    ref = trajectory.time_parameterize(points, method='forward_backward', **LIMITS)
+    ref = sampling.time_parameterize(points, method='forward_backward', **LIMITS)
     import toppra.algorithm
     monkeypatch.setattr(toppra.algorithm.TOPPRA, 'compute_parameterization',
                         lambda *args: (None, None, None))
-    tr = trajectory.time_parameterize(points, method='toppra', **LIMITS)
+    tr = sampling.time_parameterize(points, method='toppra', **LIMITS)
     assert tr.fallback and tr.method == 'toppra+forward_backward'
     assert tr.duration == pytest.approx(ref.duration)
 
@@ -255,7 +248,7 @@ def test_toppra_failure_on_one_stretch_falls_back_there_only(monkeypatch):
     import toppra.algorithm
     cells = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [3, 1], [4, 1], [5, 1]])
     points = cell_to_point(cells, RES)
-    ref = trajectory.time_parameterize(points, method='forward_backward', **LIMITS)
+    ref = sampling.time_parameterize(points, method='forward_backward', **LIMITS)
     real = toppra.algorithm.TOPPRA.compute_parameterization
 
     def broken(self, *args):
@@ -265,14 +258,14 @@ def test_toppra_failure_on_one_stretch_falls_back_there_only(monkeypatch):
         return sdd, sd, extra
 
     monkeypatch.setattr(toppra.algorithm.TOPPRA, 'compute_parameterization', broken)
-    tr = trajectory.time_parameterize(points, method='toppra', **LIMITS)
+    tr = sampling.time_parameterize(points, method='toppra', **LIMITS)
     assert tr.fallback and tr.method == 'toppra+forward_backward'
     assert tr.duration == pytest.approx(ref.duration, rel=1e-6)
     _check_trajectory(tr, cells, LIMITS)
 
 
 def test_result_is_read_only():
-    tr = trajectory.time_parameterize([[0, 0], [1, 0]], **LIMITS)
+    tr = sampling.time_parameterize([[0, 0], [1, 0]], **LIMITS)
     with pytest.raises(ValueError):
         tr.x[0] = 5.0
     assert tr.timed_poses().shape == (tr.t.size, 4)
@@ -288,7 +281,7 @@ def test_result_is_read_only():
 ])
 def test_bad_points_raise(points, match):
     with pytest.raises(ValueError, match=match):
-        trajectory.time_parameterize(points, **LIMITS)
+        sampling.time_parameterize(points, **LIMITS)
 
 
 @pytest.mark.parametrize('name', ['v_max', 'a_max', 'omega_max', 'dt', 'alpha_max'])
@@ -296,57 +289,31 @@ def test_bad_points_raise(points, match):
 def test_bad_limits_raise(name, value):
     kwargs = dict(LIMITS, **{name: value})
     with pytest.raises(ValueError, match=name):
-        trajectory.time_parameterize([[0, 0], [1, 0]], **kwargs)
+        sampling.time_parameterize([[0, 0], [1, 0]], **kwargs)
 
 
 def test_bad_options_raise():
     pts = [[0, 0], [1, 0], [1, 1]]
     with pytest.raises(ValueError, match='method'):
-        trajectory.time_parameterize(pts, **LIMITS, method='spline')
+        sampling.time_parameterize(pts, **LIMITS, method='spline')
     with pytest.raises(ValueError, match='corner'):
-        trajectory.time_parameterize(pts, **LIMITS, corner='cut')
+        sampling.time_parameterize(pts, **LIMITS, corner='cut')
     with pytest.raises(ValueError, match='fillet_radius'):
-        trajectory.time_parameterize(pts, **LIMITS, corner='fillet')
+        sampling.time_parameterize(pts, **LIMITS, corner='fillet')
     with pytest.raises(ValueError, match='fillet_radius'):
-        trajectory.time_parameterize(pts, **LIMITS, corner='fillet', fillet_radius=1.5)
+        sampling.time_parameterize(pts, **LIMITS, corner='fillet', fillet_radius=1.5)
     with pytest.raises(ValueError, match="heading_step_rad needs corner 'stop'"):
-        trajectory.time_parameterize(pts, **LIMITS, corner='fillet', fillet_radius=0.5,
-                                     heading_step_rad=0.5)
+        sampling.time_parameterize(pts, **LIMITS, corner='fillet', fillet_radius=0.5,
+                                   heading_step_rad=0.5)
     for name in ('heading_step_rad', 'linear_step_m'):
         for value in (0.0, -0.5, math.nan):
             with pytest.raises(ValueError, match=name):
-                trajectory.time_parameterize(pts, **LIMITS, **{name: value})
+                sampling.time_parameterize(pts, **LIMITS, **{name: value})
 
 
 def test_wrap_angle_range():
     angles = np.linspace(-20, 20, 401)
-    wrapped = trajectory.wrap_angle(angles)
+    wrapped = wrap_angle(angles)
     assert (wrapped >= -np.pi).all() and (wrapped < np.pi).all()
     assert np.allclose(np.cos(wrapped), np.cos(angles))
-    assert trajectory.wrap_angle(3 * np.pi) == pytest.approx(-np.pi)
-
-
-def test_discrete_primitives_counts_and_rollout():
-    prims = trajectory.discrete_primitives([[2.0, 0.0], [2.0, 2.0], [2.0, 2.0], [-1.0, 2.0]],
-                                           (0.0, 0.0, 0.0))
-    kinds = [p.kind for p in prims]
-    # 2 m ahead: no turn, 8 steps; +90 deg: 3 turns, 8 steps; +90 deg: 3 turns, 12 steps.
-    assert kinds == ['step'] * 8 + ['turn'] * 3 + ['step'] * 8 + ['turn'] * 3 + ['step'] * 12
-    assert all(abs(p.value) <= math.radians(30) + 1e-12 for p in prims if p.kind == 'turn')
-    assert all(0 < p.value <= 0.25 + 1e-12 for p in prims if p.kind == 'step')
-    poses = trajectory.rollout_primitives((0.0, 0.0, 0.0), prims)
-    np.testing.assert_allclose(poses[-1, :2], [-1.0, 2.0], atol=1e-9)
-    assert abs(trajectory.wrap_angle(poses[-1, 2] - np.pi)) < 1e-9
-    np.testing.assert_allclose(poses[8, :2], [2.0, 0.0], atol=1e-12)
-
-
-def test_discrete_primitives_on_the_spot_5x5_sweep():
-    cells = np.array([[x if y % 2 == 0 else 4 - x, y] for y in range(5) for x in range(5)])
-    points = cell_to_point(cells, 2.0)
-    start = (points[0, 0], points[0, 1], 0.0)
-    prims = trajectory.discrete_primitives(points, start)
-    poses = trajectory.rollout_primitives(start, prims)
-    visited = {tuple(c) for c in point_to_cell(poses[:, :2] + 1e-9, 2.0).tolist()}
-    assert visited == {tuple(c) for c in cells.tolist()}
-    assert sum(p.kind == 'turn' for p in prims) == 8 * 3
-    np.testing.assert_allclose(poses[-1, :2], points[-1], atol=1e-9)
+    assert wrap_angle(3 * np.pi) == pytest.approx(-np.pi)

@@ -15,7 +15,7 @@
 """
 Trajectory node: waypoints (cell centres) -> time-parameterised SE(2) setpoints within limits.
 
-Setpoint velocities are map-frame (vx, vy, omega), as trajectory.time_parameterize gives them; the
+Setpoint velocities are map-frame (vx, vy, omega), as sampling.time_parameterize gives them; the
 trajectory's header stamp is its reference time (when the first setpoint is due).
 """
 
@@ -24,7 +24,7 @@ import math
 import sys
 from typing import Any
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion import sampling, speed_profile
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
     MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, Rejected)
@@ -42,16 +42,16 @@ class TrajectoryParams:
                               lo=MIN_LIMIT, hi=MAX_ACCELERATION_MPS2)
     omega_max_radps: float = param(0.9, 'rad/s, yaw rate limit',
                                    lo=MIN_LIMIT, hi=MAX_TURN_RATE_RADPS)
-    alpha_max_radps2: float = param(trajectory.DEFAULT_ALPHA_MAX,
+    alpha_max_radps2: float = param(sampling.DEFAULT_ALPHA_MAX,
                                     'rad/s^2, angular acceleration of turns in place',
                                     lo=MIN_LIMIT, hi=MAX_ANGULAR_ACCELERATION_RADPS2)
     sample_period_s: float = param(
         0.02, 's, setpoint spacing in time (Spot interpolates between setpoints; a second '
         'apart is already coarse)', lo=MIN_TIME_S, hi=1.0)
     method: str = param('toppra', "speed profile: 'toppra' or 'forward_backward' (the paper's "
-                                  'pass)', constraints=f'one of {trajectory.METHODS}')
+                                  'pass)', constraints=f'one of {speed_profile.METHODS}')
     corner: str = param('stop', "'stop' (turn in place at corners) or 'fillet' (quarter arcs)",
-                        constraints=f'one of {trajectory.CORNERS}')
+                        constraints=f'one of {speed_profile.CORNERS}')
     fillet_radius_m: float = param(
         0.5, "m, arc radius with corner 'fillet' (<= half a cell)", lo=0.0, hi=500.0,
         constraints="> 0 with corner 'fillet'; at most half the shortest segment")
@@ -72,9 +72,9 @@ class TrajectoryParams:
         check_ranges(self)
         self.parameterize([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
 
-    def parameterize(self, points: Any) -> trajectory.Se2Trajectory:
+    def parameterize(self, points: Any) -> sampling.Se2Trajectory:
         """Time-parameterise `points` ((N, 2) m) with these parameters."""
-        return trajectory.time_parameterize(
+        return sampling.time_parameterize(
             points, v_max=self.v_max_mps, a_max=self.a_max_mps2, omega_max=self.omega_max_radps,
             dt=self.sample_period_s, method=self.method, corner=self.corner,
             alpha_max=self.alpha_max_radps2, fillet_radius=self.fillet_radius_m,

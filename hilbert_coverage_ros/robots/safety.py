@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
 
-from hilbert_coverage_ros.motion.trajectory import wrap_angle
+from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots.sdk import FRAMES
 import numpy as np
 

@@ -26,7 +26,7 @@ import importlib
 import math
 import types
 
-from hilbert_coverage_ros.motion.trajectory import wrap_angle
+from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
 import numpy as np
