@@ -21,7 +21,7 @@ import sys
 
 from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots.safety import KeepOutZone
-from hilbert_coverage_ros.robots.sdk import SpotSdk
+from hilbert_coverage_ros.robots.sdk import RobotSdk
 from hilbert_coverage_ros.robots.spot import bosdyn_sdk
 import numpy as np
 import pytest
@@ -175,7 +175,7 @@ def _sdk(fail=None, zones=()):
 @needs_bosdyn
 def test_sdk_implements_the_protocol_and_its_housekeeping():
     sdk, client, estop = _sdk()
-    assert isinstance(sdk, SpotSdk)
+    assert isinstance(sdk, RobotSdk)
     skew = sdk.time_sync()
     assert skew.offset_s == pytest.approx(100.0) and skew.round_trip_s == pytest.approx(0.004)
     assert sdk.robot_time(5.0) == pytest.approx(105.0)

@@ -333,7 +333,7 @@ def test_keep_out_zone_parameter_parsing():
 
 
 class RecordingSdk:
-    """A SpotSdk double standing in for bosdyn: records the calls the bridge makes."""
+    """A RobotSdk double standing in for bosdyn: records the calls the bridge makes."""
 
     def __init__(self):
         self.calls = []

@@ -17,7 +17,7 @@
 from hilbert_coverage_ros.core.grid import cell_to_point
 from hilbert_coverage_ros.motion import sampling
 from hilbert_coverage_ros.robots.safety import KeepOutZone
-from hilbert_coverage_ros.robots.sdk import SpotSdk
+from hilbert_coverage_ros.robots.sdk import RobotSdk
 from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
 import numpy as np
 import pytest
@@ -64,7 +64,7 @@ def _lateral_error(xy, path):
 
 
 def test_model_implements_the_protocol():
-    assert isinstance(KinematicSpot(), SpotSdk)
+    assert isinstance(KinematicSpot(), RobotSdk)
 
 
 @pytest.mark.parametrize('corner', ['stop', 'fillet'])

@@ -13,32 +13,17 @@
 # limitations under the License.
 
 """
-Spot bridge: SE(2) setpoints -> Spot's SDK, behind a stale-input watchdog and keep-out gating.
+Spot bridge: SE(2) setpoints -> the robot's SDK, behind a stale-input watchdog and keep-out gating.
 
-The bridge talks to a spot.sdk.SpotSdk. In simulation (`sdk: 'sim'`) that is TopicSpotSdk, a
-stub adapter that publishes each command on `sdk/se2_trajectory` for the kinematic_sim node (a
-trajectory without points is a stop) and reads the robot state from `odom`; `sdk: 'bosdyn'`
-drives a real Spot through spot.bosdyn_sdk (the optional bosdyn-client extra). Trajectories
-arrive in `map`; they are commanded in `odom`, the two frames coinciding (REP 105 with an
-identity map -> odom transform). A trajectory must start where the odometry says the robot is
-(within `max_start_offset_m`): one that does not is refused rather than given an approach,
-because an approach the bridge invents is a motion no planner checked. Time sync, lease and
-E-Stop keep-alives run on timers; `status` reports them with the watchdog, the keep-out zones
-and the last command as diagnostic_msgs/DiagnosticArray.
-
-Keeping apart: a bridge in a numbered namespace (/robot_3) reads the other robots' poses from the
-monitor's `/swarm/poses` (a few hertz, one message for the whole swarm, rather than every other
-robot's 50 Hz odometry) and holds its robot, a stop, when its next `separation_lookahead_s` of
-setpoints would bring it within `min_separation_m` of another robot (and closer than it is:
-moving away is never held, keep_apart.separation_conflict). It resumes the held trajectory from
-where the robot stopped once the way is clear, re-gated like any command; `status` reports the
-hold (`spot_bridge/separation`). Poses older than `max_pose_age_s` count as no robot there:
-the planners' reservations, not this check, keep robots apart when the monitor is gone.
+The SDK is the one robots.registry makes for the `sdk` parameter: 'sim' is robots.topic_sdk,
+whose commands go out on `sdk/se2_trajectory` to the kinematic_sim node (a trajectory without
+points is a stop) and whose robot state comes from `odom`; 'bosdyn' is a real Spot. Trajectories
+arrive in `map` and are commanded in `odom` (REP 105, identity map -> odom). In a numbered
+namespace the bridge holds its robot short of the others (robots.separation_hold). `status`
+reports lease, E-Stop, time sync, watchdog, keep-out zones, the hold and the last command.
 """
 
 from dataclasses import dataclass
-import math
-import os
 import sys
 from typing import Any, Optional
 
@@ -46,22 +31,22 @@ from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
 from hilbert_coverage_ros.robots import keep_apart
+from hilbert_coverage_ros.robots import registry
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
-from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
+from hilbert_coverage_ros.robots.sdk import RobotState, SdkSettings
+from hilbert_coverage_ros.robots.separation_hold import SeparationHold
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
-
-SDKS = ('sim', 'bosdyn')
 
 
 @dataclass
 class SpotBridgeParams:
     """Parameters of the bridge: frames, safety limits, keep-out zones, keep-alive periods."""
 
-    sdk: str = param('sim', "'sim': TopicSpotSdk for kinematic_sim; 'bosdyn': a real Spot",
-                     constraints=f'one of {SDKS}')
+    sdk: str = param('sim', "'sim': TopicSdk for kinematic_sim; 'bosdyn': a real Spot "
+                            '(robots.registry)', constraints=f'one of {tuple(registry.SDKS)}')
     robot_hostname: str = param(
         '', "bosdyn: Spot's address; the credentials come from the environment variables "
         'BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD (never from a parameters file)',
@@ -113,10 +98,8 @@ class SpotBridgeParams:
     def __post_init__(self) -> None:
         """Refuse values the bridge cannot run with (zones are parsed here too)."""
         check_ranges(self)
-        if self.sdk not in SDKS:
-            raise ValueError(f'sdk must be one of {SDKS}, got {self.sdk!r}')
-        if self.sdk == 'bosdyn' and not self.robot_hostname:
-            raise ValueError("robot_hostname is required with sdk 'bosdyn'")
+        if registry.sdk_kind(self.sdk).needs_hostname and not self.robot_hostname:
+            raise ValueError(f'robot_hostname is required with sdk {self.sdk!r}')
         safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
 
@@ -131,7 +114,9 @@ def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason:
     watchdog holds for stale odometry, no odometry yet, a first setpoint more than
     `max_start_offset_m` from the robot (safety.StartOffsetError), speed or turn rate above the
     caps, a path into a keep-out zone (safety.KeepOutViolation); the speed cap and the zones
-    cover the approach from the robot to the first setpoint too (safety.gate_command).
+    cover the approach from the robot to the first setpoint too (safety.gate_command). A far
+    first setpoint is refused rather than given an approach: an approach the bridge invents is
+    a motion no planner checked.
     """
     check_frame('trajectory', setpoints.frame_id, params.trajectory_frame)
     if not len(setpoints.t):
@@ -148,110 +133,6 @@ def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason:
         omega_max=params.max_turn_rate_radps,
         start=(now_s - setpoints.reference_ns / NS_PER_S, pose.x, pose.y),
         max_start_offset_m=params.max_start_offset_m)
-
-
-class TopicSpotSdk:
-    """
-    The stub SpotSdk of the simulation: commands go out on a topic, state comes from odometry.
-
-    Lease, E-Stop and time sync are kept locally (the kinematic model holds the robot-side
-    lease); the clock skew is zero because simulator and bridge share one clock.
-    """
-
-    def __init__(self, publisher: Any, frame_id: str) -> None:
-        """Publish commands with `publisher` (sdk/se2_trajectory) in `frame_id`."""
-        self.publisher = publisher
-        self.frame_id = frame_id
-        self.lease: Optional[LeaseInfo] = None
-        self.commands = 0
-        self.executing = False
-        self.state: Optional[RobotState] = None
-
-    def observe_odometry(self, state: msgs.Odom2D) -> None:
-        """Take the robot state from an odometry sample (twist rotated back to the frame)."""
-        c, s = math.cos(state.theta), math.sin(state.theta)
-        self.state = RobotState(
-            time_s=state.stamp_ns / NS_PER_S, x=state.x, y=state.y, theta=state.theta,
-            vx=c * state.vx - s * state.vy, vy=s * state.vx + c * state.vy, omega=state.omega,
-            frame=self.frame_id, powered=True, estopped=False, lease_held=self.lease is not None,
-            executing=self.executing, safety_stop=False, message='')
-
-    def time_sync(self) -> ClockSkew:
-        """Return the zero skew of a shared clock."""
-        return ClockSkew(0.0, 0.0)
-
-    def robot_time(self, local_time_s: float) -> float:
-        """Return the local time: the robot shares the clock."""
-        return float(local_time_s)
-
-    def acquire_lease(self) -> LeaseInfo:
-        """Take the body lease."""
-        seq = 1 if self.lease is None else self.lease.sequence[0] + 1
-        self.lease = LeaseInfo('body', 'sim', (seq,))
-        return self.lease
-
-    def keep_lease_alive(self) -> None:
-        """Retain the lease; ValueError when none is held."""
-        if self.lease is None:
-            raise ValueError('lease: none held')
-
-    def return_lease(self) -> None:
-        """Return the lease."""
-        self.lease = None
-
-    def estop_check_in(self) -> None:
-        """Check in with the E-Stop: nothing to do, the simulated robot has no E-Stop endpoint."""
-
-    def power_on(self) -> None:
-        """Nothing to do: the simulated robot stands powered."""
-
-    def send_se2_trajectory(self, points: np.ndarray, reference_time_s: float,
-                            frame: str) -> CommandResult:
-        """Publish timed poses (M, 4); Spot's SE2 trajectory has no velocities (sent as 0)."""
-        self.commands += 1
-        if self.lease is None:
-            return CommandResult(False, self.commands, 'no lease held')
-        zeros = np.zeros(len(points))
-        self.publisher.publish(msgs.multi_dof_joint_trajectory(
-            points[:, 0], points[:, 1], points[:, 2], points[:, 3], zeros, zeros, zeros,
-            reference_ns=round(reference_time_s * NS_PER_S), frame_id=frame))
-        self.executing = True
-        return CommandResult(True, self.commands, 'sent')
-
-    def update(self, local_time_s: float) -> None:
-        """Nothing to send later: whole trajectories go out in one message."""
-
-    def stop(self) -> None:
-        """Publish the stop command (a trajectory without points)."""
-        self.publisher.publish(msgs.make(
-            'trajectory_msgs/msg/MultiDOFJointTrajectory',
-            header=msgs.header(0 if self.state is None else round(self.state.time_s * NS_PER_S),
-                               self.frame_id)))
-        self.executing = False
-
-    def robot_state(self) -> RobotState:
-        """Return the latest state (ValueError before any odometry)."""
-        if self.state is None:
-            raise ValueError('robot state: no odometry received yet')
-        return self.state
-
-
-def connect_sdk(params: SpotBridgeParams, command_pub: Any, zones: list) -> Any:
-    """Return the SpotSdk the parameters select (bosdyn: connected, authenticated, synced)."""
-    if params.sdk == 'sim':
-        return TopicSpotSdk(command_pub, params.command_frame)
-    username = os.environ.get('BOSDYN_CLIENT_USERNAME', '')
-    password = os.environ.get('BOSDYN_CLIENT_PASSWORD', '')
-    if not username or not password:
-        raise ValueError("sdk 'bosdyn': set BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD")
-    from hilbert_coverage_ros.robots.spot import bosdyn_sdk
-    try:
-        return bosdyn_sdk.BosdynSdk.connect(
-            params.robot_hostname, username, password,
-            bosdyn_sdk.BosdynConfig(v_max=params.max_speed_mps,
-                                    omega_max=params.max_turn_rate_radps), zones)
-    except ImportError as exc:
-        raise ValueError(f"sdk 'bosdyn': {exc}") from exc
 
 
 class SpotBridgeNode:
@@ -272,9 +153,12 @@ class SpotBridgeNode:
         self.last_command = 'none'
         self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
                        'start_offset_drops': 0, 'stops_sent': 0}
-        command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
-                                            qos.PLAN)
-        self.sdk = connect_sdk(p, command_pub, self.zones)
+        self.command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory,
+                                                 'sdk/se2_trajectory', qos.PLAN)
+        self.sdk_kind = registry.sdk_kind(p.sdk)
+        self.sdk = registry.connect(p.sdk, SdkSettings(
+            p.robot_hostname, p.command_frame, p.max_speed_mps, p.max_turn_rate_radps, self.zones,
+            self.publish_command, self.publish_stop))
         # Spot's order: E-Stop check-in (motor power allowed), body lease, then power on.
         self.sdk.estop_check_in()
         self.estop_check_in_s: Optional[float] = self.now_s()
@@ -305,20 +189,26 @@ class SpotBridgeNode:
                           clock=self.steady)
         node.create_timer(p.status_period_s, guarded(node, 'status', self.publish_status),
                           clock=self.steady)
-        # Keeping apart: the trajectory in force (timed poses, reference s) and the hold on it.
-        self.active: Optional[tuple] = None
-        self.held_at: Optional[float] = None  # s since the reference when the hold began
-        self.held_since_s = 0.0  # steady s when the hold began
-        self.hold_reason = ''
-        self.holds = 0
-        self.swarm_poses = (np.zeros((0, 2)), np.zeros(0, np.int64))  # /swarm/poses: m, ns
-        self.others = np.zeros((0, 2))  # m, the other robots' fresh positions
-        self.other_names: list = []
-        self.member = swarm_member(node.get_namespace()) if p.min_separation_m > 0 else None
-        if self.member is not None:
+        # Keeping apart: the trajectory in force and the hold on it.
+        member = swarm_member(node.get_namespace()) if p.min_separation_m > 0 else None
+        self.separation = SeparationHold(member, p.min_separation_m, p.separation_lookahead_s,
+                                         p.max_pose_age_s * NS_PER_S)
+        if member is not None:
             node.create_subscription(msgs.Path, SWARM_POSES_TOPIC,
                                      guarded(node, SWARM_POSES_TOPIC, self.on_swarm_poses),
                                      qos.SENSOR)
+
+    def publish_command(self, points: np.ndarray, reference_s: float, frame: str) -> None:
+        """Publish timed poses (M, 4) on sdk/se2_trajectory (velocities 0: Spot's have none)."""
+        zeros = np.zeros(len(points))
+        self.command_pub.publish(msgs.multi_dof_joint_trajectory(
+            points[:, 0], points[:, 1], points[:, 2], points[:, 3], zeros, zeros, zeros,
+            reference_ns=round(reference_s * NS_PER_S), frame_id=frame))
+
+    def publish_stop(self, stamp_s: float, frame: str) -> None:
+        """Publish the stop command on sdk/se2_trajectory: a trajectory without points."""
+        self.command_pub.publish(msgs.make('trajectory_msgs/msg/MultiDOFJointTrajectory',
+                                           header=msgs.header(round(stamp_s * NS_PER_S), frame)))
 
     def now_s(self) -> float:
         """Return the node clock (ROS time: what trajectories are scheduled on) in seconds."""
@@ -342,7 +232,7 @@ class SpotBridgeNode:
             self.counts['start_offset_drops'] += isinstance(exc, safety.StartOffsetError)
             self.last_command = f'dropped: {exc}'
             raise
-        self.active, self.held_at = (poses, setpoints.reference_ns / NS_PER_S), None
+        self.separation.follow(poses, setpoints.reference_ns / NS_PER_S)
         if self.separation_hold(now):
             return
         self.send(poses, setpoints.reference_ns / NS_PER_S, now)
@@ -359,7 +249,7 @@ class SpotBridgeNode:
         end_s = reference_s + poses[-1, 0]  # ROS time of the last setpoint
         self.watchdog.feed_setpoints(steady, steady + (end_s - now), ros_now=now,
                                      ros_end_time=end_s)
-        self.active = (poses, reference_s)
+        self.separation.follow(poses, reference_s)
         self.executing = True
         self.stopped_for = None
 
@@ -367,17 +257,7 @@ class SpotBridgeNode:
         """Keep the swarm's latest poses (aged when used: a silent monitor leaves none)."""
         points, stamps = msgs.stamped_points_from_path(msg)
         check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.trajectory_frame)
-        self.swarm_poses = (points, stamps)
-        self.refresh_others()
-
-    def refresh_others(self) -> None:
-        """Set the other robots' positions no older than max_pose_age_s (now, on ROS time)."""
-        points, stamps = self.swarm_poses
-        now = now_ns(self.node)
-        fresh = (stamps > 0) & (now - stamps <= self.params.max_pose_age_s * NS_PER_S)
-        fresh[np.arange(len(fresh)) == self.member[1]] = False
-        self.others = points[fresh]
-        self.other_names = [f'{self.member[0].lstrip("/")}{i}' for i in np.flatnonzero(fresh)]
+        self.separation.observe_swarm(points, stamps, now_ns(self.node))
 
     def separation_hold(self, now: float) -> bool:
         """
@@ -386,58 +266,40 @@ class SpotBridgeNode:
         A robot executing it is stopped once; a new trajectory that would close in is kept, not
         sent. Both resume in on_control once the way is clear.
         """
-        if self.member is None or self.active is None or self.pose is None:
+        if self.pose is None or not self.separation.hold(
+                np.array([self.pose.x, self.pose.y]), now, now_ns(self.node), self.steady_s()):
             return False
-        self.refresh_others()
-        poses, reference = self.active
-        ahead = keep_apart.setpoints_ahead(poses, now - reference,
-                                           self.params.separation_lookahead_s)
-        conflict = keep_apart.separation_conflict(
-            np.array([self.pose.x, self.pose.y]), ahead, self.others, self.params.min_separation_m)
-        if conflict is None:
-            return False
-        k, distance = conflict
-        self.hold_reason = f'{self.other_names[k]} {distance:.2f} m away, on the way ahead'
-        self.held_at = now - reference
-        self.held_since_s = self.steady_s()
-        self.holds += 1
         if self.executing:
-            self.sdk.stop()
-            self.executing = False
-            self.counts['stops_sent'] += 1
-        self.last_command = f'hold: {self.hold_reason}'
-        self.node.get_logger().info(f'separation: hold, {self.hold_reason}')
+            self.stop('hold')
+        self.last_command = f'hold: {self.separation.reason}'
+        self.node.get_logger().info(f'separation: hold, {self.separation.reason}')
         return True
 
     def resume(self, now: float) -> None:
         """Resume a held trajectory from where the robot stopped, once the way is clear."""
-        self.refresh_others()
-        poses, reference = self.active
-        start = keep_apart.resume_index(poses, np.array([self.pose.x, self.pose.y]),
-                                        self.held_at)
-        rest = poses[start:].copy()
-        rest[:, 0] -= rest[0, 0]
-        ahead = keep_apart.setpoints_ahead(rest, 0.0, self.params.separation_lookahead_s)
-        if keep_apart.separation_conflict(np.array([self.pose.x, self.pose.y]), ahead,
-                                          self.others, self.params.min_separation_m):
+        rest = self.separation.resume(np.array([self.pose.x, self.pose.y]), now_ns(self.node))
+        if rest is None:
             return
         p = self.params
-        self.held_at = None
-        if len(rest) < 2:  # nothing left to drive: the hold ended the trajectory
-            self.active = None
-            return
         try:
             rest = safety.gate_command(rest, p.command_frame, self.zones, v_max=p.max_speed_mps,
                                        omega_max=p.max_turn_rate_radps,
                                        start=(0.0, self.pose.x, self.pose.y),
                                        max_start_offset_m=p.max_start_offset_m)
         except ValueError as exc:  # the robot stays stopped; its planner re-plans
-            self.active = None
+            self.separation.drop()
             self.counts['commands_dropped'] += 1
             self.last_command = f'dropped: resuming after a hold: {exc}'
             raise
         self.node.get_logger().info('separation: clear, resuming')
         self.send(rest, now, now)
+
+    def stop(self, why: str) -> None:
+        """Stop the robot through the SDK and count the stop."""
+        self.sdk.stop()
+        self.executing = False
+        self.counts['stops_sent'] += 1
+        self.last_command = f'stop: {why}'
 
     def on_odom(self, msg: Any) -> None:
         """
@@ -459,28 +321,25 @@ class SpotBridgeNode:
             return
         self.watchdog.feed_odometry(self.steady_s())
         self.pose = state
-        if isinstance(self.sdk, TopicSpotSdk):  # a real Spot reports its own state
-            self.sdk.observe_odometry(state)
+        if self.sdk_kind.odometry_state:  # a real robot reports its own state
+            self.sdk.observe_odometry(state.stamp_ns / NS_PER_S, (state.x, state.y, state.theta),
+                                      (state.vx, state.vy, state.omega))
 
     def on_control(self) -> None:
         """Stop the robot once when the watchdog finds setpoints or odometry stale."""
         now = self.now_s()
         reason = self.watchdog.reason(self.steady_s(), self.now_s())
         if reason is not None and self.stopped_for is None and self.executing:
-            self.sdk.stop()
-            self.executing = False
+            self.stop(reason)
             self.stopped_for = reason
-            self.counts['stops_sent'] += 1
-            self.last_command = f'stop: {reason}'
             self.node.get_logger().warning(f'watchdog: {reason}: stop sent')
-        if self.held_at is not None and (
-                self.steady_s() - self.held_since_s > self.params.setpoint_timeout_s):
+        if self.separation.expired(self.steady_s(), self.params.setpoint_timeout_s):
             # Held past the setpoint timeout: the trajectory is stale; the planner re-plans.
-            self.active, self.held_at = None, None
+            self.separation.drop()
             self.last_command = 'hold dropped: held longer than setpoint_timeout_s'
             self.node.get_logger().info('separation: hold dropped, waiting for a new plan')
         if reason is None or reason.startswith('setpoints'):
-            if self.held_at is not None:
+            if self.separation.holding:
                 self.resume(now)
             elif self.executing:
                 self.separation_hold(now)
@@ -495,10 +354,7 @@ class SpotBridgeNode:
         """
         logger = self.node.get_logger()
         try:
-            self.sdk.stop()
-            self.counts['stops_sent'] += 1
-            self.executing = False
-            self.last_command = 'stop: shutdown'
+            self.stop('shutdown')
         except Exception as exc:  # noqa: B902 - the lease must still go back
             logger.error(f'shutdown: stop failed: {type(exc).__name__}: {exc}')
         try:
@@ -542,13 +398,7 @@ class SpotBridgeNode:
                         'stopped': 'true' if self.stopped_for else 'false'}},
             {'name': 'spot_bridge/keep_out', 'level': 'OK', 'message': f'{len(self.zones)} zones',
              'values': {'zones': len(self.zones), 'drops': self.counts['keep_out_drops']}},
-            {'name': 'spot_bridge/separation',
-             'level': 'OK' if self.held_at is None else 'WARN',
-             'message': ('off' if self.member is None else 'clear' if self.held_at is None
-                         else f'holding: {self.hold_reason}'),
-             'values': {'min_separation_m': float(self.params.min_separation_m),
-                        'holding': 'true' if self.held_at is not None else 'false',
-                        'holds': self.holds, 'robots_seen': len(self.others)}},
+            {'name': 'spot_bridge/separation', **self.separation.status()},
             {'name': 'spot_bridge/last_command', 'level': 'OK', 'message': self.last_command,
              'values': dict(self.counts)},
         ]

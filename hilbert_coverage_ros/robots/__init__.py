@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Robots: the SDK protocol a bridge drives, command safety, keep-out and keep-apart rules."""
+"""Robots: the SDK protocol and registry a bridge drives, command safety, keep-out, keep-apart."""

@@ -13,13 +13,15 @@
 # limitations under the License.
 
 """
-What the bridge needs from Spot's SDK (paper, Sec. V), as a protocol with its shared types.
+What the bridge needs from a robot's SDK (modelled on Spot's, paper Sec. V): protocol and types.
 
-Implemented by the kinematic model (``spot.kinematic.KinematicSpot``) and by the bosdyn-client
-adapter (``spot.bosdyn_sdk.BosdynSdk``). Times are float seconds; ``local`` means the caller's
-clock, ``robot`` Spot's clock (they differ by the time-sync skew).
+Implemented by the simulation's stub (``topic_sdk.TopicSdk``), the kinematic model
+(``spot.kinematic.KinematicSpot``) and the bosdyn-client adapter (``spot.bosdyn_sdk.BosdynSdk``);
+``registry`` names the ones a bridge can drive. Times are float seconds; ``local`` means the
+caller's clock, ``robot`` the robot's clock (they differ by the time-sync skew).
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -75,10 +77,25 @@ class RobotState:
     message: str  # why the last command ended or was refused ('' when none)
 
 
+@dataclass(frozen=True)
+class SdkSettings:
+    """What a bridge hands an SDK factory (``registry.connect``); each SDK takes what it needs."""
+
+    hostname: str  # the robot's address ('' where the SDK needs none)
+    command_frame: str  # frame of the commands, one of FRAMES
+    v_max: float  # m/s, the bridge's speed cap
+    omega_max: float  # rad/s, the bridge's turn-rate cap
+    zones: list  # safety.KeepOutZone in the command frame
+    # A simulator's command outlet: timed poses (M, 4), reference time (local s) and frame; and
+    # the stop (stamp s, frame).
+    publish_trajectory: Callable[[np.ndarray, float, str], None]
+    publish_stop: Callable[[float, str], None]
+
+
 @runtime_checkable
-class SpotSdk(Protocol):
+class RobotSdk(Protocol):
     """
-    The calls the bridge makes on Spot's SDK.
+    The calls the bridge makes on a robot's SDK.
 
     ``send_se2_trajectory`` takes (M, 4) rows (time_since_reference s, x m, y m, theta rad) and a
     reference time on the local clock; the SDK converts it to robot time through its time sync

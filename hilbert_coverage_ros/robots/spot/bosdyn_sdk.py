@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-SpotSdk over Boston Dynamics' bosdyn-client (the optional ``[spot]`` extra).
+RobotSdk over Boston Dynamics' bosdyn-client (the optional ``[spot]`` extra).
 
 bosdyn is imported only when this module's functions run, so the package imports and tests
 without it. Command building is pure (no robot needed); :class:`BosdynSdk` sends long
@@ -24,11 +24,13 @@ from dataclasses import dataclass
 import functools
 import importlib
 import math
+import os
 import types
 
 from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState
+from hilbert_coverage_ros.robots.sdk import (
+    ClockSkew, CommandResult, FRAMES, LeaseInfo, RobotState, SdkSettings)
 import numpy as np
 
 _MISSING = ('bosdyn-client is not installed; install the [spot] extra '
@@ -134,7 +136,7 @@ class BosdynConfig:
 
 class BosdynSdk:
     """
-    :class:`~hilbert_coverage_ros.robots.sdk.SpotSdk` over an authenticated ``bosdyn`` Robot.
+    :class:`~hilbert_coverage_ros.robots.sdk.RobotSdk` over an authenticated ``bosdyn`` Robot.
 
     ``robot`` is ``bosdyn.client.create_standard_sdk(name).create_robot(host)`` after
     ``authenticate``; the local clock is ``time.time()`` (bosdyn's time sync compares against
@@ -287,3 +289,19 @@ class BosdynSdk:
             estopped=estopped, lease_held=self._lease is not None,
             executing=bool(self._queue) or time_s < self._end_robot_s, safety_stop=False,
             message=self._message)
+
+
+def connect_from_environment(settings: SdkSettings) -> BosdynSdk:
+    """
+    Connect to the Spot at ``settings.hostname`` (the registry's 'bosdyn' factory).
+
+    The credentials come from BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD, never from a
+    parameters file; ValueError when either is unset.
+    """
+    username = os.environ.get('BOSDYN_CLIENT_USERNAME', '')
+    password = os.environ.get('BOSDYN_CLIENT_PASSWORD', '')
+    if not username or not password:
+        raise ValueError("sdk 'bosdyn': set BOSDYN_CLIENT_USERNAME and BOSDYN_CLIENT_PASSWORD")
+    return BosdynSdk.connect(settings.hostname, username, password,
+                             BosdynConfig(v_max=settings.v_max, omega_max=settings.omega_max),
+                             settings.zones)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The kinematic model of Spot behind the SDK stub: an SE(2) holonomic base that implements SpotSdk.
+The kinematic model of Spot behind the SDK stub: an SE(2) holonomic base that implements RobotSdk.
 
 It tracks timed SE(2) trajectories with feed-forward plus proportional feedback under speed,
 acceleration and turn-rate limits (holding still until a trajectory's first setpoint is due),
@@ -68,7 +68,7 @@ class KinematicConfig:
 
 class KinematicSpot:
     """
-    A simulated Spot: implements :class:`~hilbert_coverage_ros.robots.sdk.SpotSdk`.
+    A simulated Spot: implements :class:`~hilbert_coverage_ros.robots.sdk.RobotSdk`.
 
     Ground truth and odometry start equal at ``start_pose`` (the odom/vision frame origin is the
     world origin). Trajectories are tracked in the odometry estimate, so drift shows up as
@@ -109,7 +109,7 @@ class KinematicSpot:
         self.safety_stop = False
         self._message = ''
 
-    # --- SpotSdk -------------------------------------------------------------------------
+    # --- RobotSdk ------------------------------------------------------------------------
     def time_sync(self) -> ClockSkew:
         """Return the (exact) clock offset of the model."""
         return ClockSkew(self.config.clock_offset_s, 0.0)
