@@ -19,9 +19,9 @@ import math
 import subprocess
 import sys
 
-from hilbert_coverage_ros.motion import trajectory
+from hilbert_coverage_ros.motion.path import wrap_angle
 from hilbert_coverage_ros.robots.safety import KeepOutZone
-from hilbert_coverage_ros.robots.sdk import SpotSdk
+from hilbert_coverage_ros.robots.sdk import RobotSdk
 from hilbert_coverage_ros.robots.spot import bosdyn_sdk
 import numpy as np
 import pytest
@@ -79,7 +79,7 @@ def test_command_protobuf_carries_the_timed_poses():
         assert duration_to_seconds(point.time_since_reference) == pytest.approx(row[0])
         assert point.pose.position.x == pytest.approx(row[1])
         assert point.pose.position.y == pytest.approx(row[2])
-        assert point.pose.angle == pytest.approx(trajectory.wrap_angle(row[3]))
+        assert point.pose.angle == pytest.approx(wrap_angle(row[3]))
     params = spot_command_pb2.MobilityParams()
     assert command.synchronized_command.mobility_command.params.Unpack(params)
     with pytest.raises(ValueError, match='frame'):
@@ -175,7 +175,7 @@ def _sdk(fail=None, zones=()):
 @needs_bosdyn
 def test_sdk_implements_the_protocol_and_its_housekeeping():
     sdk, client, estop = _sdk()
-    assert isinstance(sdk, SpotSdk)
+    assert isinstance(sdk, RobotSdk)
     skew = sdk.time_sync()
     assert skew.offset_s == pytest.approx(100.0) and skew.round_trip_s == pytest.approx(0.004)
     assert sdk.robot_time(5.0) == pytest.approx(105.0)
