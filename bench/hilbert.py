@@ -33,7 +33,9 @@ import sys
 import time
 
 from hilbert_coverage_ros.core import grid
-from hilbert_coverage_ros.core.hilbert import curve, HilbertIndexer, index_to_xy, xy_to_index
+from hilbert_coverage_ros.core.curve import curve
+from hilbert_coverage_ros.core.hilbert import index_to_xy, xy_to_index
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbertcurve.hilbertcurve import HilbertCurve
 import numpy as np
 

@@ -28,8 +28,8 @@ import itertools
 import json
 import time
 
+from hilbert_coverage_ros.core.curve import curve
 from hilbert_coverage_ros.core.grid import cell_to_point
-from hilbert_coverage_ros.core.hilbert import curve
 from hilbert_coverage_ros.motion import trajectory
 import numpy as np
 

@@ -12,8 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Hilbert indexing: the pinned public path of :mod:`hilbert_coverage_ros.core.hilbert`."""
+"""Hilbert indexing at its pinned public path: core.hilbert, core.curve and core.indexer."""
 
-from hilbert_coverage_ros.core.hilbert import curve, HilbertIndexer, index_to_xy, xy_to_index
+from hilbert_coverage_ros.core.curve import curve
+from hilbert_coverage_ros.core.hilbert import index_to_xy, xy_to_index
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 
 __all__ = ['HilbertIndexer', 'curve', 'index_to_xy', 'xy_to_index']

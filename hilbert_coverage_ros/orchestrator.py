@@ -41,7 +41,7 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core.grid import cell_to_point
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.launch import EXECUTORS, NODE_MODULES

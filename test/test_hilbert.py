@@ -14,21 +14,10 @@
 
 """Tests of Hilbert indexing, with the PyPI ``hilbertcurve`` package as an independent oracle."""
 
-from hilbert_coverage_ros.core.hilbert import count_jumps, curve, HilbertIndexer, index_to_xy
-from hilbert_coverage_ros.core.hilbert import xy_to_index
+from hilbert_coverage_ros.core.hilbert import index_to_xy, xy_to_index
 from hilbertcurve.hilbertcurve import HilbertCurve
-from hypothesis import assume, given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 import numpy as np
 import pytest
-
-
-def _diagonal_and_other_steps(cells: np.ndarray):
-    steps = np.abs(np.diff(cells, axis=0))
-    diagonal = (steps[:, 0] == 1) & (steps[:, 1] == 1)
-    other = (steps.sum(axis=1) != 1) & ~diagonal
-    return int(diagonal.sum()), int(other.sum())
 
 
 @pytest.mark.parametrize('order', range(1, 17))
@@ -106,118 +95,3 @@ def test_bad_coordinates_raise(x, y, name):
 def test_bad_indices_raise(d):
     with pytest.raises(ValueError, match='^d must'):
         index_to_xy(d, 4)
-
-
-def test_curve_every_rectangle_up_to_40():
-    for width in range(1, 41):
-        for height in range(1, 41):
-            cells = curve(width, height)
-            assert cells.shape == (width * height, 2)
-            assert tuple(cells[0]) == (0, 0)
-            assert cells[:, 0].min() >= 0 and cells[:, 0].max() < width
-            assert cells[:, 1].min() >= 0 and cells[:, 1].max() < height
-            flat = np.sort(cells[:, 1] * width + cells[:, 0])
-            assert np.array_equal(flat, np.arange(width * height))
-            longer, shorter = max(width, height), min(width, height)
-            expected = int(longer % 2 == 1 and shorter % 2 == 0 and shorter > 2)
-            assert _diagonal_and_other_steps(cells) == (expected, 0), (width, height)
-
-
-@pytest.mark.parametrize('order', range(1, 8))
-def test_curve_of_power_of_two_square_is_the_hilbert_order(order):
-    side = 2 ** order
-    xs, ys = index_to_xy(np.arange(side * side), order)
-    assert np.array_equal(curve(side, side), np.stack([xs, ys], axis=1))
-
-
-def test_curve_is_read_only_and_rejects_bad_sides():
-    cells = curve(5, 3)
-    with pytest.raises(ValueError):
-        cells[0, 0] = 1
-    for width, height in [(0, 3), (3, 0), (-2, 2), (2.0, 2), (True, 2)]:
-        with pytest.raises(ValueError, match='width|height'):
-            curve(width, height)
-
-
-def test_count_jumps():
-    assert count_jumps(np.array([[0, 0], [1, 0], [3, 0], [3, 1], [2, 2]])) == 2
-    assert count_jumps(np.zeros((1, 2), dtype=np.int64)) == 0
-    assert count_jumps(curve(16, 16)) == 0
-    with pytest.raises(ValueError, match='cells'):
-        count_jumps(np.zeros((3, 3), dtype=np.int64))
-    with pytest.raises(ValueError, match='cells'):
-        count_jumps(np.zeros((3, 2)))
-
-
-@settings(max_examples=50, deadline=None)
-@given(arrays(np.bool_, st.tuples(st.integers(1, 14), st.integers(1, 14)),
-              elements=st.sampled_from([True, True, True, False])))
-def test_indexer_orders_every_free_cell_once(free_mask):
-    assume(free_mask.any())
-    indexer = HilbertIndexer(free_mask)
-    height, width = free_mask.shape
-    cells = indexer.cells
-    free_count = int(free_mask.sum())
-    assert cells.shape == (free_count, 2) and len(indexer) == free_count
-    assert np.all(free_mask[cells[:, 1], cells[:, 0]])
-    assert len(np.unique(cells[:, 1] * width + cells[:, 0])) == free_count
-    assert np.array_equal(indexer.rank[cells[:, 1], cells[:, 0]], np.arange(free_count))
-    assert np.all(indexer.rank[~free_mask] == -1)
-    full = curve(width, height)
-    assert indexer.jumps_before == count_jumps(full[free_mask[full[:, 1], full[:, 0]]])
-    assert indexer.jumps_after == count_jumps(cells) <= indexer.jumps_before
-    scale = max(free_count - 1, 1)
-    assert np.allclose(indexer.index(cells[:, 0], cells[:, 1]), np.arange(free_count) / scale)
-    assert indexer.index(*cells[0].tolist()) == 0.0
-    assert indexer.index(*cells[-1].tolist()) == (1.0 if free_count > 1 else 0.0)
-    for i in range(free_count - 1):
-        assert indexer.next_cell(*cells[i].tolist()) == tuple(cells[i + 1].tolist())
-    assert indexer.next_cell(*cells[-1].tolist()) is None
-
-
-def test_indexer_without_obstacles_is_the_curve():
-    indexer = HilbertIndexer(np.ones((6, 8), dtype=bool))
-    assert np.array_equal(indexer.cells, curve(8, 6))
-    assert indexer.jumps_before == indexer.jumps_after == 0
-    assert indexer.index(0, 0) == 0.0 and indexer.index(*curve(8, 6)[-1].tolist()) == 1.0
-    # The documented diagonal step of an odd-by-even rectangle counts as a jump.
-    assert HilbertIndexer(np.ones((6, 9), dtype=bool)).jumps_before == 1
-    single = HilbertIndexer(np.array([[False, True]]))
-    assert single.index(1, 0) == 0.0 and single.next_cell(1, 0) is None
-
-
-def test_indexer_repairs_jumps_on_a_random_map():
-    free_mask = np.random.default_rng(0).random((24, 24)) >= 0.1
-    indexer = HilbertIndexer(free_mask)
-    assert indexer.jumps_after < indexer.jumps_before
-    assert not indexer.cells.flags.writeable and not indexer.rank.flags.writeable
-
-
-@pytest.mark.parametrize('free_mask, match', [
-    (np.zeros((3, 4), dtype=bool), 'no free cell'),
-    (np.zeros((0, 4), dtype=bool), 'non-empty 2-D'),
-    (np.ones(5, dtype=bool), 'non-empty 2-D'),
-    (np.ones((2, 2, 2), dtype=bool), 'non-empty 2-D'),
-    (np.ones((3, 3), dtype=np.int64), 'boolean'),
-])
-def test_indexer_rejects_bad_masks(free_mask, match):
-    with pytest.raises(ValueError, match=match):
-        HilbertIndexer(free_mask)
-
-
-def test_indexer_rejects_bad_cells():
-    free_mask = np.ones((4, 5), dtype=bool)
-    free_mask[2, 3] = False
-    indexer = HilbertIndexer(free_mask)
-    with pytest.raises(ValueError, match='obstacle'):
-        indexer.index(3, 2)
-    with pytest.raises(ValueError, match='obstacle'):
-        indexer.index(np.array([0, 3]), np.array([0, 2]))
-    with pytest.raises(ValueError, match='obstacle'):
-        indexer.next_cell(3, 2)
-    with pytest.raises(ValueError, match='^x must'):
-        indexer.index(5, 0)
-    with pytest.raises(ValueError, match='^y must'):
-        indexer.next_cell(0, -1)
-    with pytest.raises(ValueError, match='one cell'):
-        indexer.next_cell(np.array([0, 1]), np.array([0, 0]))

@@ -20,7 +20,7 @@ from pathlib import Path
 from hilbert_coverage_ros import env, policy
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import encode_coverage
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
 from hilbert_coverage_ros.robots import safety

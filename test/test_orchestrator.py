@@ -23,7 +23,7 @@ import sys
 import time
 
 from hilbert_coverage_ros import orchestrator
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.orchestrator import (
     overlay_sections, overrides_for, process_plan, run_sim, SwarmConfig)
 from hilbert_coverage_ros.robots import safety

@@ -20,7 +20,7 @@ import types
 from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners import baselines
 from hilbert_coverage_ros.planners.planning import (
     baseline_actor, CoverageModel, CoveragePlanner, locate, make_actor, OrderActor, PlanInForce,

@@ -68,7 +68,7 @@ from typing import Optional
 import gymnasium
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 import numpy as np
 from pettingzoo import ParallelEnv
 from scipy.sparse.csgraph import breadth_first_order

@@ -34,7 +34,7 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import decode_coverage
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)

@@ -28,7 +28,7 @@ from typing import Optional
 from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners import baselines
 from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
 import numpy as np
