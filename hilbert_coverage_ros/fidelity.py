@@ -44,6 +44,7 @@ from typing import Optional
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.coverage_tracking import OBSTACLE
 import numpy as np
 from rosbags.rosbag2 import Reader, ReaderError
@@ -924,7 +925,7 @@ def main(argv: Optional[list] = None) -> int:
     """Run the CLI; exit code 0 on a (possibly partial) result, 2 when nothing can be analysed."""
     args = build_parser().parse_args(argv)
     try:
-        world = grid.load_map(args.map) if args.map else None
+        world = map_files.load_map(args.map) if args.map else None
         result = analyse(args.bag, world=world, keep_traces=bool(args.plot),
                          map_source=args.map)
         if args.plot:

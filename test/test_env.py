@@ -17,6 +17,7 @@
 import math
 
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.env import (build_observation, CHANNELS, CoverageCore, CoverageEnv,
@@ -326,7 +327,7 @@ def test_nav2_map_file(tmp_path):
     free[1, 1] = False
     reward = np.zeros_like(free)
     reward[2, 3] = True
-    grid.save_map(GridMap(free_mask=free, reward_mask=reward), tmp_path / 'm.yaml')
+    map_files.save_map(GridMap(free_mask=free, reward_mask=reward), tmp_path / 'm.yaml')
     env = CoverageEnv(EnvConfig(num_agents=2, map_yaml=str(tmp_path / 'm.yaml')))
     assert (env.core.free_masks()[0] == free).all() and env.config.width == 4
     with pytest.raises(ValueError, match='missing.yaml'):  # bad configuration: ValueError
@@ -335,7 +336,7 @@ def test_nav2_map_file(tmp_path):
     with pytest.raises(ValueError, match='PGM'):
         CoverageEnv(EnvConfig(map_yaml=str(tmp_path / 'm.yaml')))
     nothing = np.zeros_like(free)
-    grid.save_map(GridMap(free_mask=nothing, reward_mask=nothing), tmp_path / 'm.yaml')
+    map_files.save_map(GridMap(free_mask=nothing, reward_mask=nothing), tmp_path / 'm.yaml')
     with pytest.raises(ValueError, match='no free cell'):
         CoverageEnv(EnvConfig(map_yaml=str(tmp_path / 'm.yaml')))
 

@@ -23,6 +23,7 @@ import tempfile
 
 from hilbert_coverage_ros import fidelity
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.coverage_tracking import CoverageTracker
 from hypothesis import example, given, settings, strategies as st
 import numpy as np
@@ -296,11 +297,12 @@ def test_map_file_overrides_the_bag(tmp_path):
     """--map FILE (nav2 YAML) gives the geometry when the bag has no /coverage/map."""
     free = np.ones((2, 4), bool)
     free[0, 3] = False
-    grid.save_map(grid.GridMap(free, np.zeros_like(free), resolution=0.5), tmp_path / 'm.yaml')
+    map_files.save_map(grid.GridMap(free, np.zeros_like(free), resolution=0.5),
+                       tmp_path / 'm.yaml')
     track = _cell_path([(0, 0), (1, 0), (2, 0), (3, 0)], 3, 0.5)
     bag = write_bag(tmp_path / 'bag', StoragePlugin.SQLITE3, line_run('robot_0', track))
     assert fidelity.analyse(str(bag)).swarm['coverage_ratio'] is None
-    result = fidelity.analyse(str(bag), world=grid.load_map(tmp_path / 'm.yaml'))
+    result = fidelity.analyse(str(bag), world=map_files.load_map(tmp_path / 'm.yaml'))
     assert result.swarm['coverage_ratio'] == pytest.approx(3 / 7)
     assert result.robots['robot_0']['coverage_time_s'] == pytest.approx(6 * DT / NS)
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from hilbert_coverage_ros import env, policy
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.coverage_tracking import encode_coverage
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
@@ -200,7 +201,7 @@ def test_absurd_odometry_and_cell_sizes_are_refused_at_the_boundary(monkeypatch,
         Graph(monkeypatch, map_cell_size_m=1e-300)
     with pytest.raises(ValueError, match='map_origin_y_m'):
         Graph(monkeypatch, map_origin_y_m=1e300)
-    grid.save_map(grid.generate_map(4, 3, 0.0, 0), tmp_path / 'm.yaml')
+    map_files.save_map(grid.generate_map(4, 3, 0.0, 0), tmp_path / 'm.yaml')
     (tmp_path / 'm.yaml').write_text((tmp_path / 'm.yaml').read_text().replace(
         'resolution: 1.0', 'resolution: 1.0e-300'))
     with pytest.raises(ValueError, match='resolution'):

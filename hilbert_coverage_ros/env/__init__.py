@@ -67,6 +67,7 @@ from typing import Optional
 
 import gymnasium
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 import numpy as np
@@ -424,7 +425,7 @@ class CoverageCore:
         if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
             raise ValueError(f'num_envs must be an integer >= 1, got {num_envs!r}')
         if maps is None and config.map_yaml:
-            maps = [grid.load_map(config.map_yaml)]
+            maps = [map_files.load_map(config.map_yaml)]
             height, width = maps[0].free_mask.shape
             config = config.replace(width=width, height=height)
         self.config = config

@@ -21,6 +21,7 @@ import math
 from typing import Any
 
 from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.robots import keep_out
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
@@ -163,7 +164,7 @@ def map_from_params(params: MapParams) -> grid.GridMap:
     zones and the pockets they cut off (keep_out.coverable_map).
     """
     if params.map_yaml:
-        grid_map = grid.load_map(params.map_yaml)
+        grid_map = map_files.load_map(params.map_yaml)
     else:
         grid.check_resolution(params.map_cell_size_m, 'map_cell_size_m')
         grid.check_coordinate(params.map_origin_x_m, 'map_origin_x_m')
