@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Coverage-monitor logic: robots' cells over time, visits as DESIGN.md defines them, and stats.
+Coverage-monitor logic: robots' cells over time counted as visits (core.visits), and stats.
 
 Also fixes the coverage-map encoding that the monitor publishes and the planner reads back.
 """
@@ -21,6 +21,7 @@ Also fixes the coverage-map encoding that the monitor publishes and the planner 
 from dataclasses import dataclass
 
 from hilbert_coverage_ros.core import metrics
+from hilbert_coverage_ros.core import visits
 import numpy as np
 
 # Coverage map cell values (nav_msgs/OccupancyGrid data, int8). Obstacles keep the map_server's
@@ -68,7 +69,7 @@ class CoverageStats:
 
 
 class CoverageTracker:
-    """Counts visits of several robots to the free cells of one map."""
+    """Counts visits of several robots to the free cells of one map (see core.visits)."""
 
     def __init__(self, free_mask: np.ndarray, robots: int) -> None:
         """Track `robots` robots over `free_mask` (bool [row, col])."""
@@ -78,12 +79,30 @@ class CoverageTracker:
                 f'free_mask must be a 2-D grid with a free cell, got shape {self.free_mask.shape}')
         if robots < 1:
             raise ValueError(f'robots must be >= 1, got {robots}')
-        self.visit_count = np.zeros(self.free_mask.shape, dtype=np.int64)
-        self.first_visit_time_s = np.full(self.free_mask.shape, np.nan)
-        self.robot_first_visits = np.zeros(robots, dtype=np.int64)
-        self.robot_visits = np.zeros(robots, dtype=np.int64)
-        self.last_cell: list = [None] * robots
+        self.counter = visits.VisitCounter(self.free_mask.size, robots)
+        self.last_key = np.full(robots, visits.NO_CELL, dtype=np.int64)
         self.start_time_s = np.nan
+
+    @property
+    def visit_count(self) -> np.ndarray:
+        """Return the entries into each cell, int64 [row, col] (a view)."""
+        return self.counter.visits.reshape(self.free_mask.shape)
+
+    @property
+    def first_visit_time_s(self) -> np.ndarray:
+        """Return each cell's first-entry time, float [row, col], NaN where never entered."""
+        times = np.where(self.counter.visited, self.counter.first_entry, np.nan)
+        return times.reshape(self.free_mask.shape)
+
+    @property
+    def robot_visits(self) -> np.ndarray:
+        """Return each robot's entries into free cells, int64 (robots,)."""
+        return self.counter.robot_visits
+
+    @property
+    def robot_first_visits(self) -> np.ndarray:
+        """Return the cells each robot entered before any other robot, int64 (robots,)."""
+        return self.counter.robot_first_visits
 
     @property
     def visited(self) -> np.ndarray:
@@ -98,39 +117,30 @@ class CoverageTracker:
         staying adds nothing. Cells off the map or on obstacles count no visit, but leaving them
         into a free cell does.
         """
-        if not 0 <= robot < len(self.last_cell):
-            raise ValueError(f'robot {robot} is not one of 0..{len(self.last_cell) - 1}')
+        if not 0 <= robot < self.counter.robots:
+            raise ValueError(f'robot {robot} is not one of 0..{self.counter.robots - 1}')
         if not np.isfinite(time_s):
             raise ValueError(f'time_s must be finite, got {time_s}')
         if np.isnan(self.start_time_s):
             self.start_time_s = float(time_s)
-        x, y = int(cell[0]), int(cell[1])
-        if self.last_cell[robot] == (x, y):
-            return False
-        self.last_cell[robot] = (x, y)
-        height, width = self.free_mask.shape
-        if not (0 <= x < width and 0 <= y < height and self.free_mask[y, x]):
-            return False
-        self.visit_count[y, x] += 1
-        self.robot_visits[robot] += 1
-        if self.visit_count[y, x] > 1:
-            return False
-        self.first_visit_time_s[y, x] = float(time_s)
-        self.robot_first_visits[robot] += 1
-        return True
+        key = visits.cell_keys(np.array([[int(cell[0]), int(cell[1])]]), self.free_mask)
+        entering, self.last_key[robot] = visits.entries(key, self.last_key[robot])
+        return bool(self.counter.enter(key[entering], float(time_s), robot).any())
 
     def stats(self) -> CoverageStats:
         """Compute the coverage figures now (metrics.py formulas; 0.0 where they are undefined)."""
         free = int(self.free_mask.sum())
-        unique = int(np.count_nonzero(self.visit_count))
-        redundancy = float(metrics.redundancy(self.visit_count)) if unique else 0.0
+        unique = self.counter.unique
+        counts = self.visit_count
+        redundancy = float(metrics.redundancy(counts)) if unique else 0.0
+        revisits = float(metrics.revisits_per_unique_cell(counts)) if unique else 0.0
         coverage_time = (float(metrics.coverage_time(self.first_visit_time_s, self.start_time_s))
                          if unique else 0.0)
         return CoverageStats(
-            coverage_ratio=float(metrics.coverage_ratio(self.visit_count, self.free_mask)),
-            redundancy=redundancy, revisits_per_cell=redundancy - 1.0 if unique else 0.0,
+            coverage_ratio=float(metrics.coverage_ratio(counts, self.free_mask)),
+            redundancy=redundancy, revisits_per_cell=revisits,
             coverage_time_s=coverage_time, covered=unique == free,
-            visits=int(self.visit_count.sum()), unique_cells=unique, free_cells=free,
+            visits=self.counter.total, unique_cells=unique, free_cells=free,
             robot_first_visits=tuple(int(v) for v in self.robot_first_visits),
             robot_visits=tuple(int(v) for v in self.robot_visits))
 

@@ -1,0 +1,192 @@
+# Copyright 2026 The hilbert_coverage_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Visits as DESIGN.md defines them: which samples enter a cell (`entries`), and their counts.
+
+A visit is an entry of an agent into a cell: its start cell counts once, staying adds none, and
+leaving the map or an obstacle into a free cell is an entry. Cells are flat ``[row, col]`` keys.
+"""
+
+from typing import Union
+
+import numpy as np
+
+NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot not seen yet
+
+CellIndex = Union[int, slice, np.ndarray]
+
+
+def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
+    """Flat ``[row, col]`` keys of (N, 2) integer (x, y) cells; NO_CELL off the map or blocked."""
+    cells = np.asarray(cells)
+    free = np.asarray(free_mask, dtype=bool)
+    if cells.dtype.kind not in 'iu' or cells.ndim != 2 or cells.shape[1] != 2:
+        raise ValueError(f'cells must be an (N, 2) integer array, got shape {cells.shape} '
+                         f'dtype {cells.dtype}')
+    height, width = free.shape
+    x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
+    inside = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    keys = np.where(inside, y * width + x, NO_CELL)
+    keys[inside] = np.where(free.ravel()[keys[inside]], keys[inside], NO_CELL)
+    return keys
+
+
+def entries(keys: np.ndarray, last_key: int = NO_CELL) -> tuple[np.ndarray, int]:
+    """
+    Tell which of one robot's successive samples enter a cell; return (mask, key to carry).
+
+    `keys` are the robot's cells in order (NO_CELL, or any negative key, where it is in no free
+    cell) and `last_key` the key its previous sample was in (NO_CELL before its first sample,
+    whose cell is then its start cell). A sample enters when it is in a free cell other than
+    the one of the sample before. The returned key is the `last_key` of the next batch.
+
+    This is the one place the entry rule lives: a hysteresis rule (a change of cell counts only
+    once the robot is inside the new cell by a margin) would take the samples' positions within
+    their cells here and carry the cell the robot is held in as the returned key.
+    """
+    keys = np.asarray(keys)
+    if keys.ndim != 1 or keys.dtype.kind not in 'iu':
+        raise ValueError(f'keys must be a 1-D integer array, got shape {keys.shape} '
+                         f'dtype {keys.dtype}')
+    if keys.size == 0:
+        return np.zeros(0, dtype=bool), int(last_key)
+    previous = np.empty(keys.shape, dtype=np.int64)
+    previous[0] = last_key
+    previous[1:] = keys[:-1]
+    return (keys != previous) & (keys >= 0), int(keys[-1])
+
+
+class VisitCounter:
+    """
+    Visits of several robots to flat cells: per cell, per robot, first entries.
+
+    Attributes
+    ----------
+    visits
+        int64 ``(cells,)``: entries into each cell.
+    first_entry
+        ``(cells,)`` in the time dtype: each cell's earliest entry time, `never` if none.
+    robot_visits
+        int64 ``(robots,)``: each robot's entries.
+    robot_first_visits
+        int64 ``(robots,)``: cells each robot entered first (its entry was counted first).
+    never
+        the `first_entry` of a cell never entered: +inf, or the largest integer of the dtype.
+
+    A "robot" is whatever the totals are kept for (the env counts each of its envs as one).
+
+    """
+
+    def __init__(self, cells: int, robots: int = 1, time_dtype=np.float64) -> None:
+        """Count visits to `cells` flat cells by `robots` robots, times in `time_dtype`."""
+        if isinstance(cells, bool) or int(cells) != cells or cells < 1:
+            raise ValueError(f'cells must be an integer >= 1, got {cells!r}')
+        if isinstance(robots, bool) or int(robots) != robots or robots < 1:
+            raise ValueError(f'robots must be an integer >= 1, got {robots!r}')
+        dtype = np.dtype(time_dtype)
+        if dtype.kind not in 'iuf':
+            raise ValueError(f'time_dtype must be a numeric dtype, got {dtype}')
+        self.never = np.inf if dtype.kind == 'f' else np.iinfo(dtype).max
+        self.visits = np.zeros(int(cells), dtype=np.int64)
+        self.first_entry = np.full(int(cells), self.never, dtype=dtype)
+        self.robot_visits = np.zeros(int(robots), dtype=np.int64)
+        self.robot_first_visits = np.zeros(int(robots), dtype=np.int64)
+        self._claim = None  # cells -> first batch position, to find duplicates in a batch
+
+    @property
+    def cells(self) -> int:
+        """Return the number of cells."""
+        return int(self.visits.size)
+
+    @property
+    def robots(self) -> int:
+        """Return the number of robots."""
+        return int(self.robot_visits.size)
+
+    @property
+    def total(self) -> int:
+        """Return all entries counted (visits)."""
+        return int(self.robot_visits.sum())
+
+    @property
+    def unique(self) -> int:
+        """Return the cells entered at least once."""
+        return int(self.robot_first_visits.sum())
+
+    @property
+    def visited(self) -> np.ndarray:
+        """Return the bool ``(cells,)`` mask of cells entered at least once."""
+        return self.visits > 0
+
+    def enter(self, keys: np.ndarray, times, robots=0) -> np.ndarray:
+        """
+        Count entries into cells `keys` at `times` by `robots`; return the first-entry flags.
+
+        `keys` (K,) are flat cells (see `entries` for which samples enter), `times` and `robots`
+        scalars or (K,). A key may repeat; the first-entry flag (K,) bool is set on the entry
+        into a cell not entered before that comes first in the batch, and a cell's first-entry
+        time is its earliest entry time, whatever order the batches come in.
+        """
+        keys = np.asarray(keys)
+        if keys.ndim != 1 or keys.dtype.kind not in 'iu':
+            raise ValueError(f'keys must be a 1-D integer array, got shape {keys.shape} '
+                             f'dtype {keys.dtype}')
+        count = keys.size
+        if count == 0:
+            return np.zeros(0, dtype=bool)
+        if keys.min() < 0 or keys.max() >= self.cells:
+            raise ValueError(f'keys must be in 0..{self.cells - 1}, got {keys.min()}..'
+                             f'{keys.max()}')
+        times = np.asarray(times, dtype=self.first_entry.dtype)
+        if self.first_entry.dtype.kind == 'f' and not np.isfinite(times).all():
+            raise ValueError('times must be finite')
+        robots = np.asarray(robots)
+        if robots.dtype.kind not in 'iu' or robots.min() < 0 or robots.max() >= self.robots:
+            raise ValueError(f'robots must be integers in 0..{self.robots - 1}, got '
+                             f'{robots.min()}..{robots.max()}')
+        first = self.visits[keys] == 0
+        if count > 1:
+            first &= self._first_in_batch(keys)
+        np.add.at(self.visits, keys, 1)
+        np.minimum.at(self.first_entry, keys, np.broadcast_to(times, keys.shape))
+        if robots.ndim == 0:
+            self.robot_visits[robots] += count
+            self.robot_first_visits[robots] += np.count_nonzero(first)
+        else:
+            robots = np.broadcast_to(robots, keys.shape)
+            self.robot_visits += np.bincount(robots, minlength=self.robots)
+            self.robot_first_visits += np.bincount(robots[first], minlength=self.robots)
+        return first
+
+    def _first_in_batch(self, keys: np.ndarray) -> np.ndarray:
+        if self._claim is None:
+            self._claim = np.full(self.cells, np.iinfo(np.int64).max, dtype=np.int64)
+        positions = np.arange(keys.size)
+        np.minimum.at(self._claim, keys, positions)
+        first = self._claim[keys] == positions
+        self._claim[keys] = np.iinfo(np.int64).max
+        return first
+
+    def reset(self, cells: CellIndex, robots: CellIndex) -> None:
+        """
+        Forget the entries into `cells` and the totals of `robots` (indices or slices).
+
+        For starting over on part of the cells, such as one env's grid, when only `robots`
+        enter `cells`.
+        """
+        self.visits[cells] = 0
+        self.first_entry[cells] = self.never
+        self.robot_visits[robots] = 0
+        self.robot_first_visits[robots] = 0
