@@ -141,6 +141,8 @@ def test_cell_keys_mark_cells_off_the_map_and_obstacles():
     (lambda c: c.enter(np.array([0.0]), 0.0), 'keys'),
     (lambda c: c.enter(np.array([0]), np.nan), 'times'),
     (lambda c: c.enter(np.array([0]), 0.0, 2), 'robots'),
+    (lambda c: c.enter(np.array([0, 1]), np.zeros(3)), 'times'),
+    (lambda c: c.enter(np.array([0, 1]), 0.0, np.zeros(1, dtype=int)), 'robots'),
     (lambda c: visits.entries(np.zeros((2, 2), dtype=np.int64)), 'keys'),
     (lambda c: VisitCounter(0), 'cells'),
     (lambda c: VisitCounter(3, robots=0), 'robots'),

@@ -38,9 +38,8 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
     height, width = free.shape
     x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
     inside = (x >= 0) & (x < width) & (y >= 0) & (y < height)
-    keys = np.where(inside, y * width + x, NO_CELL)
-    keys[inside] = np.where(free.ravel()[keys[inside]], keys[inside], NO_CELL)
-    return keys
+    flat = np.where(inside, y * width + x, 0)
+    return np.where(inside & free.ravel()[flat], flat, NO_CELL)
 
 
 def entries(keys: np.ndarray, last_key: int = NO_CELL) -> tuple[np.ndarray, int]:
@@ -103,7 +102,6 @@ class VisitCounter:
         self.first_entry = np.full(int(cells), self.never, dtype=dtype)
         self.robot_visits = np.zeros(int(robots), dtype=np.int64)
         self.robot_first_visits = np.zeros(int(robots), dtype=np.int64)
-        self._claim = None  # cells -> first batch position, to find duplicates in a batch
 
     @property
     def cells(self) -> int:
@@ -146,37 +144,39 @@ class VisitCounter:
         count = keys.size
         if count == 0:
             return np.zeros(0, dtype=bool)
-        if keys.min() < 0 or keys.max() >= self.cells:
+        # One reduction checks both bounds: negative keys wrap to huge unsigned ones.
+        if int(keys.view(np.dtype(f'u{keys.itemsize}')).max()) >= self.cells:
             raise ValueError(f'keys must be in 0..{self.cells - 1}, got {keys.min()}..'
                              f'{keys.max()}')
         times = np.asarray(times, dtype=self.first_entry.dtype)
+        robots = np.asarray(robots)
+        for name, value in (('times', times), ('robots', robots)):
+            if value.ndim and value.shape != keys.shape:
+                raise ValueError(f'{name} must be a scalar or of shape {keys.shape}, got shape '
+                                 f'{value.shape}')
         if self.first_entry.dtype.kind == 'f' and not np.isfinite(times).all():
             raise ValueError('times must be finite')
-        robots = np.asarray(robots)
-        if robots.dtype.kind not in 'iu' or robots.min() < 0 or robots.max() >= self.robots:
+        if robots.dtype.kind not in 'iu' or int(
+                robots.view(np.dtype(f'u{robots.itemsize}')).max()) >= self.robots:
             raise ValueError(f'robots must be integers in 0..{self.robots - 1}, got '
                              f'{robots.min()}..{robots.max()}')
         first = self.visits[keys] == 0
-        if count > 1:
-            first &= self._first_in_batch(keys)
+        if count > 1 and first.any():
+            # Of the entries into cells not entered before, the first in the batch per cell:
+            # the cells' zero counts serve as scratch for each one's lowest (negative) position.
+            fresh = keys[first]
+            positions = np.flatnonzero(first) - count
+            np.minimum.at(self.visits, fresh, positions)
+            first[first] = self.visits[fresh] == positions
+            self.visits[fresh] = 0
         np.add.at(self.visits, keys, 1)
-        np.minimum.at(self.first_entry, keys, np.broadcast_to(times, keys.shape))
+        np.minimum.at(self.first_entry, keys, times)
         if robots.ndim == 0:
             self.robot_visits[robots] += count
             self.robot_first_visits[robots] += np.count_nonzero(first)
         else:
-            robots = np.broadcast_to(robots, keys.shape)
-            self.robot_visits += np.bincount(robots, minlength=self.robots)
-            self.robot_first_visits += np.bincount(robots[first], minlength=self.robots)
-        return first
-
-    def _first_in_batch(self, keys: np.ndarray) -> np.ndarray:
-        if self._claim is None:
-            self._claim = np.full(self.cells, np.iinfo(np.int64).max, dtype=np.int64)
-        positions = np.arange(keys.size)
-        np.minimum.at(self._claim, keys, positions)
-        first = self._claim[keys] == positions
-        self._claim[keys] = np.iinfo(np.int64).max
+            np.add.at(self.robot_visits, robots, 1)
+            np.add.at(self.robot_first_visits, robots[first], 1)
         return first
 
     def reset(self, cells: CellIndex, robots: CellIndex) -> None:
