@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Pure core: Hilbert indexing, maps, coverage bookkeeping and the metric definitions."""
+"""Pure core: Hilbert indexing, maps and map files, visits, coverage bookkeeping, metrics."""

@@ -28,6 +28,14 @@ NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot 
 CellIndex = Union[int, slice, np.ndarray]
 
 
+def _check_keys(keys) -> np.ndarray:
+    keys = np.asarray(keys)
+    if keys.ndim != 1 or keys.dtype.kind not in 'iu':
+        raise ValueError(f'keys must be a 1-D integer array, got shape {keys.shape} '
+                         f'dtype {keys.dtype}')
+    return keys
+
+
 def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
     """Flat ``[row, col]`` keys of (N, 2) integer (x, y) cells; NO_CELL off the map or blocked."""
     cells = np.asarray(cells)
@@ -55,10 +63,7 @@ def entries(keys: np.ndarray, last_key: int = NO_CELL) -> tuple[np.ndarray, int]
     once the robot is inside the new cell by a margin) would take the samples' positions within
     their cells here and carry the cell the robot is held in as the returned key.
     """
-    keys = np.asarray(keys)
-    if keys.ndim != 1 or keys.dtype.kind not in 'iu':
-        raise ValueError(f'keys must be a 1-D integer array, got shape {keys.shape} '
-                         f'dtype {keys.dtype}')
+    keys = _check_keys(keys)
     if keys.size == 0:
         return np.zeros(0, dtype=bool), int(last_key)
     previous = np.empty(keys.shape, dtype=np.int64)
@@ -137,10 +142,7 @@ class VisitCounter:
         into a cell not entered before that comes first in the batch, and a cell's first-entry
         time is its earliest entry time, whatever order the batches come in.
         """
-        keys = np.asarray(keys)
-        if keys.ndim != 1 or keys.dtype.kind not in 'iu':
-            raise ValueError(f'keys must be a 1-D integer array, got shape {keys.shape} '
-                             f'dtype {keys.dtype}')
+        keys = _check_keys(keys)
         count = keys.size
         if count == 0:
             return np.zeros(0, dtype=bool)
