@@ -19,7 +19,7 @@ import types
 
 from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core.grid import GridMap
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners.actions import baseline_actions, make_action_source
 from hilbert_coverage_ros.planners.order_sweep import OrderActions
 from hilbert_coverage_ros.planners.registry import BASELINES

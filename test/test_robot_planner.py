@@ -16,7 +16,7 @@
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners.order_sweep import OrderActions
 from hilbert_coverage_ros.planners.robot_planner import (
     locate, PlanInForce, plans_agree, progress_on_plan, replan_reason, RobotPlanner)

@@ -18,7 +18,7 @@ from typing import Optional
 
 from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core.grid import GridMap
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners.base import ActionSource
 from hilbert_coverage_ros.planners.registry import BASELINES
 import numpy as np

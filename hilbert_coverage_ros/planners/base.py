@@ -21,7 +21,7 @@ A Baseline acts on a batched `CoverageCore`; Unjam and run_baseline serve every 
 from typing import Optional, Protocol
 
 from hilbert_coverage_ros.core.grid import GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
 import numpy as np
 

@@ -15,7 +15,7 @@
 """The boustrophedon baseline: an order sweep of the column-wise lawn-mower order."""
 
 from hilbert_coverage_ros.core.grid import GridMap
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env import MapLayout
 from hilbert_coverage_ros.planners.base import ActionSource
 from hilbert_coverage_ros.planners.order_sweep import OrderActions, OrderSweep

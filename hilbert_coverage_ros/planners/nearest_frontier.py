@@ -15,7 +15,7 @@
 """The nearest-frontier baseline: each agent heads for its closest unvisited cell."""
 
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
 from hilbert_coverage_ros.planners.base import ActionSource, Baseline, Unjam
 from hilbert_coverage_ros.planners.rollout import route_to_nearest_unvisited

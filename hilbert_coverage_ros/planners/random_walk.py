@@ -15,7 +15,7 @@
 """The random-walk baseline: uniformly random moves, for a team and for one robot."""
 
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
-from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
 from hilbert_coverage_ros.planners.base import ActionSource, Baseline
 import numpy as np
