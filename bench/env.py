@@ -35,7 +35,9 @@ import time
 for _name in ('OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS', 'MKL_NUM_THREADS'):
     os.environ[_name] = '1'
 
-from hilbert_coverage_ros.env import CoverageCore, CoverageEnv, EnvConfig  # noqa: E402
+from hilbert_coverage_ros.env.config import EnvConfig  # noqa: E402
+from hilbert_coverage_ros.env.core import CoverageCore  # noqa: E402
+from hilbert_coverage_ros.env.pettingzoo import CoverageEnv  # noqa: E402
 import numpy as np  # noqa: E402
 
 

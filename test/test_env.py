@@ -12,15 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of env.py: the batched core's rules, observations, curve guide and the PettingZoo API."""
+"""Tests of the env package: the batched core's rules, observations, rendering, PettingZoo API."""
 
 import math
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.core.grid import GridMap
-from hilbert_coverage_ros.env import (build_observation, CHANNELS, CoverageCore, CoverageEnv,
-                                      curve_guided_action, EnvConfig, evaluation_horizon)
+from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon
+from hilbert_coverage_ros.env.core import CoverageCore
+from hilbert_coverage_ros.env.observation import build_observation
+from hilbert_coverage_ros.env.pettingzoo import CoverageEnv
+from hilbert_coverage_ros.env.render import render_rgb, save_png
 from hypothesis import given, settings, strategies as st
 import numpy as np
 from pettingzoo.test import parallel_api_test, parallel_seed_test
@@ -240,42 +243,6 @@ def test_reset_seeds_the_episode_as_gymnasium_does():
     parallel_seed_test(lambda: CoverageEnv(pooled.config.replace(start='random')), 30)
 
 
-def test_following_the_curve_covers_the_map():
-    cfg = EnvConfig(width=12, height=12, num_agents=1)
-    core = CoverageCore(cfg, num_envs=2, seed=0)
-    while not core.done.all():
-        core.step(core.curve_guided_actions())
-    assert (core.covered == core.free_count).all()
-    assert (core.t < core.horizon).all()
-
-
-@settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 1000), steps=st.integers(0, 30))
-def test_batched_curve_guide_agrees_with_the_single_agent_function(seed, steps):
-    cfg = EnvConfig(width=9, height=7, num_agents=2, obstacle_density=0.2, map_seed=seed)
-    core = CoverageCore(cfg, num_envs=1, seed=seed)
-    rng = np.random.default_rng(seed)
-    for _ in range(steps):
-        core.step(rng.integers(0, 5, (1, 2)))
-    layout = core.layouts[0]
-    free, visited = core.free_masks()[0], core.visited_masks()[0]
-    guided = core.curve_guided_actions()[0]
-    targets = core.guide.targets()
-    for i, cell in enumerate(core.positions()[0]):
-        pointer = int(core.guide.pointer[i])
-        action, new_pointer = curve_guided_action(free, visited, layout.indexer.cells, cell,
-                                                  pointer)
-        if targets[i] < 0:
-            assert guided[i] == action == STAY
-            continue
-        assert new_pointer == pointer
-        goal = layout.indexer.cells[pointer]
-        dist = grid.bfs_distances(free, goal)
-        for a in (guided[i], action):
-            nx, ny = cell + grid.ACTION_DELTAS[a]
-            assert dist[ny, nx] == dist[cell[1], cell[0]] - 1  # a shortest-path move
-
-
 def test_build_observation_matches_the_core():
     cfg = EnvConfig(width=7, height=6, num_agents=3, curve_action_obs=True, map_seed=3)
     core = CoverageCore(cfg, num_envs=1, seed=0)
@@ -342,9 +309,9 @@ def test_nav2_map_file(tmp_path):
 
 def test_render_and_png(tmp_path):
     core = CoverageCore(EnvConfig(width=5, height=4, num_agents=2, reward_zones=2), num_envs=1)
-    img = core.render_rgb(0, scale=3)
+    img = render_rgb(core, 0, scale=3)
     assert img.shape == (12, 15, 3) and img.dtype == np.uint8
-    path = core.save_png(tmp_path / 'env.png')
+    path = save_png(core, tmp_path / 'env.png')
     assert path.read_bytes()[:4] == b'\x89PNG'
     env = CoverageEnv(EnvConfig(width=5, height=4, num_agents=2, reward_zones=2),
                       render_mode='rgb_array')

@@ -23,6 +23,7 @@ from hilbert_coverage_ros.core.coverage_tracking import encode_coverage
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
+from hilbert_coverage_ros.planners.curve_guide import curve_guided_action
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import msgs
 from node_harness import NodeGraph, raising
@@ -259,8 +260,8 @@ def test_the_plan_follows_each_shipped_policy(name):
     for here, there in zip(cells[:-1], cells[1:], strict=True):
         curve_action = None
         if config.curve_action_obs:
-            curve_action, pointer = env.curve_guided_action(grid_map.free_mask, visited,
-                                                            indexer.cells, here, pointer)
+            curve_action, pointer = curve_guided_action(grid_map.free_mask, visited,
+                                                        indexer.cells, here, pointer)
         obs = env.build_observation(config, grid_map.free_mask, visited, here,
                                     reward_mask=grid_map.reward_mask,
                                     hilbert_index=indexer.index(int(here[0]), int(here[1])),

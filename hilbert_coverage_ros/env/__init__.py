@@ -12,11 +12,19 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Multi-robot grid coverage: the batched core and its PettingZoo wrapper (in `env.core`)."""
+"""
+Multi-robot grid coverage: a batched numpy core (B envs x N agents) and a PettingZoo wrapper.
 
-from hilbert_coverage_ros.env.core import (build_observation, CHANNELS, CoverageCore,
-                                           CoverageEnv, curve_guided_action, CurveGuide,
-                                           EnvConfig, evaluation_horizon, MapLayout, NUM_ACTIONS)
+Modules: `config` (EnvConfig), `layout` (a map prepared for the core), `core`
+(CoverageCore, the rules), `observation` (the observation layout), `render`, `pettingzoo`
+(CoverageEnv) and `episodes` (the evaluation protocol).
+"""
 
-__all__ = ['build_observation', 'CHANNELS', 'CoverageCore', 'CoverageEnv', 'curve_guided_action',
-           'CurveGuide', 'EnvConfig', 'evaluation_horizon', 'MapLayout', 'NUM_ACTIONS']
+from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon, NUM_ACTIONS
+from hilbert_coverage_ros.env.core import CoverageCore
+from hilbert_coverage_ros.env.layout import MapLayout
+from hilbert_coverage_ros.env.observation import build_observation
+from hilbert_coverage_ros.env.pettingzoo import CoverageEnv
+
+__all__ = ['build_observation', 'CHANNELS', 'CoverageCore', 'CoverageEnv', 'EnvConfig',
+           'evaluation_horizon', 'MapLayout', 'NUM_ACTIONS']

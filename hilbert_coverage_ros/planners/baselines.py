@@ -24,7 +24,9 @@ is reset on a core (`reset(core)`) and then gives the actions of every agent (`a
 from typing import Optional
 
 from hilbert_coverage_ros.core.grid import STAY
-from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
+from hilbert_coverage_ros.env.core import CoverageCore
+from hilbert_coverage_ros.env.layout import MapLayout
+from hilbert_coverage_ros.planners.curve_guide import CurveGuide
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import breadth_first_order, shortest_path

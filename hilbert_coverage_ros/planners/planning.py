@@ -30,6 +30,7 @@ from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.planners import baselines
+from hilbert_coverage_ros.planners.curve_guide import curve_guided_action
 from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
 import numpy as np
 
@@ -67,7 +68,7 @@ class PolicyActor:
         if self.config.curve_action_obs:
             if self.pointer is None:
                 self.pointer = int(self.indexer.rank[y, x])
-            curve_action, self.pointer = env.curve_guided_action(
+            curve_action, self.pointer = curve_guided_action(
                 self.grid_map.free_mask, visited, self.indexer.cells, (x, y), self.pointer)
         hilbert_index = self.indexer.index(x, y) if self.config.hilbert_index_obs else None
         return env.build_observation(
@@ -83,7 +84,7 @@ class PolicyActor:
 
 class OrderActor:
     """
-    An ActionSource without learning: follow a cell order (env.curve_guided_action).
+    An ActionSource without learning: follow a cell order (curve_guided_action).
 
     The robot moves toward the first unvisited cell at or after its pointer in the order
     (cyclically), directly or by BFS, and the pointer only moves on; it starts at the robot's
@@ -104,7 +105,7 @@ class OrderActor:
         x, y = int(cell[0]), int(cell[1])
         if self.pointer is None:
             self.pointer = int(self.rank[y, x])
-        action, self.pointer = env.curve_guided_action(
+        action, self.pointer = curve_guided_action(
             self.free_mask, visited, self.order_cells, (x, y), self.pointer)
         return int(action)
 

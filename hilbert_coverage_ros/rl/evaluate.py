@@ -31,7 +31,7 @@ import time
 from typing import Optional
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.env import EnvConfig
+from hilbert_coverage_ros.env.config import EnvConfig
 from hilbert_coverage_ros.env.episodes import evaluate, markdown_table
 from hilbert_coverage_ros.planners.baselines import BASELINES, make_baseline
 

@@ -102,7 +102,7 @@ class CoverageVecEnv:
     """Adapter of ``env.CoverageCore`` (B envs x N agents, auto-reset) to :class:`VecEnv`."""
 
     def __init__(self, config, num_envs: int, seed: int = 0):
-        from hilbert_coverage_ros.env import CoverageCore
+        from hilbert_coverage_ros.env.core import CoverageCore
         self.config = config.replace(auto_reset=True)
         self.core = CoverageCore(self.config, num_envs=num_envs, seed=seed)
         self.num_envs, self.num_agents = num_envs, self.config.num_agents
