@@ -20,7 +20,7 @@ from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon
-from hilbert_coverage_ros.env.core import CoverageCore
+from hilbert_coverage_ros.env.core import CoverageCore, hilbert_shaping
 from hilbert_coverage_ros.env.observation import build_observation
 from hilbert_coverage_ros.env.pettingzoo import CoverageEnv
 from hilbert_coverage_ros.env.render import render_rgb, save_png
@@ -111,6 +111,17 @@ def test_potential_based_hilbert_shaping():
     _, shaped, _, _, _ = core.step(np.array([[E]]))
     _, base, _, _, _ = plain.step(np.array([[E]]))
     assert shaped[0, 0] - base[0, 0] == pytest.approx(0.9 * 3.0 * h[1] - 3.0 * h[0], abs=1e-6)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-2, 2), st.floats(0, 1), st.floats(0, 1), st.floats(0.5, 1.0),
+       st.floats(0.0, 2.0))
+def test_shaping_adds_exactly_gamma_phi_next_minus_phi(r, h, h_next, gamma, alpha):
+    # float32 indices and rewards, as the core computes the term
+    shaped = np.array([r], np.float32) + hilbert_shaping(
+        np.array([h], np.float32), np.array([h_next], np.float32), gamma, alpha)
+    expected = gamma * alpha * h_next - alpha * h
+    assert shaped[0] - np.float32(r) == pytest.approx(expected, abs=1e-5)
 
 
 def test_termination_when_covered_and_truncation_at_the_horizon():

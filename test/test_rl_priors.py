@@ -12,12 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for curve-guided exploration, behaviour probabilities and Hilbert shaping."""
+"""Tests for curve-guided exploration, behaviour probabilities and the eps schedules."""
 
 from hilbert_coverage_ros.rl.networks import NetworkSpec
 from hilbert_coverage_ros.rl.ppo import PPO, PPOConfig
 from hilbert_coverage_ros.rl.priors import (annealing_factor, behaviour_log_prob, linear_epsilon,
-                                            mix_guided, shaped_reward)
+                                            mix_guided)
 from hilbert_coverage_ros.rl.vec import StepResult
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -90,15 +90,6 @@ def test_behaviour_probabilities_form_the_mixture(eps, guide, seed):
     expected = (1 - eps) * pi + eps * torch.nn.functional.one_hot(torch.tensor(guide), 5)
     assert torch.allclose(mu, expected, atol=1e-6)
     assert mu.sum().item() == pytest.approx(1.0, abs=1e-5)
-
-
-@settings(max_examples=50, deadline=None)
-@given(st.floats(-2, 2), st.floats(0, 1), st.floats(0, 1), st.floats(0.5, 1.0),
-       st.floats(0.0, 2.0))
-def test_shaping_adds_exactly_gamma_phi_next_minus_phi(r, h, h_next, gamma, alpha):
-    shaped = shaped_reward(np.array([r]), np.array([h]), np.array([h_next]), gamma, alpha)
-    expected = gamma * alpha * h_next - alpha * h
-    assert shaped[0] - np.float32(r) == pytest.approx(expected, abs=1e-5)
 
 
 def test_schedules():

@@ -28,7 +28,7 @@ move that does not happen earns the blocked penalty.
 that did not happen; ``+new_cell_reward`` for entering a cell no agent visited before;
 ``+reward_zone_reward`` for the first visit of a reward-zone cell; with ``hilbert_shaping``, plus
 ``shaping_gamma * Phi(h') - Phi(h)``, ``Phi(h) = shaping_alpha * h`` (h, h' the normalised
-Hilbert index before and after the step). Start cells count as visited at
+Hilbert index before and after the step; `hilbert_shaping`). Start cells count as visited at
 step 0 (their reward zones are spent, without reward).
 
 **Visits** (DESIGN.md): each entry into a cell counts one visit; a start cell counts once; stay
@@ -48,6 +48,17 @@ from hilbert_coverage_ros.env.layout import (AGENT_BIT, gather_window, MapLayout
                                              VISITED_BIT, window_offsets)
 from hilbert_coverage_ros.planners.curve_guide import CurveGuide
 import numpy as np
+
+
+def hilbert_shaping(h: np.ndarray, h_next: np.ndarray, gamma: float,
+                    alpha: float) -> np.ndarray:
+    """
+    Potential-based shaping gamma * Phi(h') - Phi(h), Phi(h) = alpha * h (Ng et al.; Sec. IV-C).
+
+    `h`, `h_next` are the normalised Hilbert indices (in [0, 1]) of the cells before and after
+    the step; the result has their dtype (float32 in the core).
+    """
+    return gamma * alpha * h_next - alpha * h
 
 
 def _action_deltas(row: int) -> np.ndarray:
@@ -261,9 +272,8 @@ class CoverageCore:
         reward[movers[fresh]] += cfg.new_cell_reward
         reward[movers[zone]] += cfg.reward_zone_reward
         if cfg.hilbert_shaping:
-            h_after = self.hindex[pos]
-            alpha = cfg.shaping_alpha
-            reward += cfg.shaping_gamma * alpha * h_after - alpha * h_before
+            reward += hilbert_shaping(h_before, self.hindex[pos], cfg.shaping_gamma,
+                                      cfg.shaping_alpha)
         if frozen:
             reward[self.done[self.slot_env]] = 0.0
         new_per_env = np.bincount(env_new, minlength=b)

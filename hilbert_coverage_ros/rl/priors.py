@@ -13,12 +13,14 @@
 # limitations under the License.
 
 """
-Hilbert priors for training: curve-guided exploration, its behaviour probabilities, shaping.
+Hilbert priors for training: curve-guided exploration, its behaviour probabilities, eps schedules.
 
 Curve-guided exploration (paper, Algorithms 1 and 2): with probability eps a slot's action is the
 environment's curve-guided action (the move towards the next cell along the Hilbert curve) instead
 of the learner's own choice. For PPO the rollout is then drawn from the mixture
 ``mu = eps * onehot(guided) + (1 - eps) * pi_old``; :func:`behaviour_log_prob` gives log mu(a).
+The third prior, potential-based Hilbert shaping, is part of the environment's reward
+(``env.core.hilbert_shaping``).
 """
 
 import math
@@ -58,15 +60,3 @@ def linear_epsilon(step: int, total_steps: int, eps_start: float, eps_end: float
     """Linear decay from ``eps_start`` to ``eps_end`` over ``fraction * total_steps`` steps."""
     duration = max(1.0, fraction * total_steps)
     return eps_end + (eps_start - eps_end) * max(0.0, 1.0 - step / duration)
-
-
-def hilbert_potential(hilbert_index: np.ndarray, alpha: float) -> np.ndarray:
-    """Phi(h) = alpha * h for normalised Hilbert indices h in [0, 1]."""
-    return alpha * np.asarray(hilbert_index, dtype=np.float64)
-
-
-def shaped_reward(reward: np.ndarray, h: np.ndarray, h_next: np.ndarray, gamma: float,
-                  alpha: float) -> np.ndarray:
-    """Potential-based shaping r' = r + gamma * Phi(h') - Phi(h) (Ng et al.; paper Sec. IV-C)."""
-    shaping = gamma * hilbert_potential(h_next, alpha) - hilbert_potential(h, alpha)
-    return (np.asarray(reward, np.float64) + shaping).astype(np.float32)
