@@ -17,8 +17,9 @@
 import csv
 import json
 
+from hilbert_coverage_ros.env.config import GAMMA
 from hilbert_coverage_ros.policy import load_policy
-from hilbert_coverage_ros.rl.train import GAMMA, main
+from hilbert_coverage_ros.rl.train import main
 import numpy as np
 import pytest
 

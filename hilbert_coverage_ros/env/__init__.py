@@ -15,7 +15,7 @@
 """
 Multi-robot grid coverage: a batched numpy core (B envs x N agents) and a PettingZoo wrapper.
 
-Modules: `config` (EnvConfig), `layout` (a map prepared for the core), `core`
+Modules: `config` (EnvConfig, the discount), `layout` (a map prepared for the core), `core`
 (CoverageCore, the rules), `observation` (the observation layout), `render`, `pettingzoo`
 (CoverageEnv) and `episodes` (the evaluation protocol).
 """

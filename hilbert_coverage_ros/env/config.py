@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The settings of the coverage environment (`EnvConfig`) and its horizon rule."""
+"""The settings of the coverage environment (`EnvConfig`), its discount and its horizon rule."""
 
 from dataclasses import asdict, dataclass
 import math
@@ -22,6 +22,10 @@ import numpy as np
 
 CHANNELS = ('obstacle', 'visited', 'agents', 'reward')
 NUM_ACTIONS = len(ACTION_DELTAS)
+# The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
+# return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
+# 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
+GAMMA = 0.9
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,7 @@ class EnvConfig:
     blocked_penalty: float = 0.05  # subtracted for a move that did not happen
     hilbert_shaping: bool = False  # add gamma * Phi(h') - Phi(h), Phi(h) = alpha * h
     shaping_alpha: float = 1.0  # alpha of the potential (h is in [0, 1])
-    shaping_gamma: float = 0.99  # gamma of the shaping term (use the learner's discount)
+    shaping_gamma: float = GAMMA  # gamma of the shaping term (use the learner's discount)
 
     def __post_init__(self) -> None:
         """Validate the values (ValueError naming the field)."""

@@ -24,6 +24,7 @@ a uniformly random one (H-DQN). The TD target is unchanged.
 
 from dataclasses import asdict, dataclass
 
+from hilbert_coverage_ros.env.config import GAMMA
 from hilbert_coverage_ros.rl.checkpoint import load_optimizer_tensors, optimizer_tensors
 from hilbert_coverage_ros.rl.networks import NetworkSpec, prepare_training, QNetwork
 from hilbert_coverage_ros.rl.priors import linear_epsilon, mix_guided
@@ -41,7 +42,7 @@ class DQNConfig:
     learning_rate: float = 3e-4
     buffer_size: int = 100_000
     batch_size: int = 64
-    gamma: float = 0.99
+    gamma: float = GAMMA  # the project's discount (env.config.GAMMA; the paper gives none)
     target_update_interval: int = 1000  # samples between target-network copies
     eps_start: float = 0.3
     eps_end: float = 0.05

@@ -39,6 +39,7 @@ action enters the ratio is ``guided_log_prob``:
 from dataclasses import asdict, dataclass
 from typing import Optional
 
+from hilbert_coverage_ros.env.config import GAMMA
 from hilbert_coverage_ros.rl.checkpoint import load_optimizer_tensors, optimizer_tensors
 from hilbert_coverage_ros.rl.networks import ActorCritic, NetworkSpec, prepare_training
 from hilbert_coverage_ros.rl.priors import annealing_factor, behaviour_log_prob, mix_guided
@@ -58,7 +59,7 @@ class PPOConfig:
     rollout: int = 128  # steps per slot per iteration
     minibatch_size: int = 64
     update_epochs: int = 4
-    gamma: float = 0.99
+    gamma: float = GAMMA  # the project's discount (env.config.GAMMA; the paper gives none)
     gae_lambda: float = 0.95
     clip_coef: float = 0.2
     clip_vloss: bool = True

@@ -43,7 +43,7 @@ from typing import Optional
 
 from hilbert_coverage_ros import __version__
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.env import EnvConfig
+from hilbert_coverage_ros.env.config import EnvConfig, GAMMA
 from hilbert_coverage_ros.env.episodes import evaluate
 from hilbert_coverage_ros.rl.checkpoint import load_checkpoint, save_checkpoint, save_policy
 from hilbert_coverage_ros.rl.dqn import DQN, DQNConfig
@@ -56,10 +56,6 @@ import torch
 ALGOS = ('dqn', 'ppo', 'hdqn', 'hppo')
 EVAL_SEED = 100  # evaluation.evaluate seed during training: maps 1100 + k (held out)
 SMALL_GRID = 5  # the Spot grid (10 m x 10 m in 2 m cells)
-# The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
-# return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
-# 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
-GAMMA = 0.9
 GUIDED_EPS = 0.3  # paper Sec. VI: exploration eps starts at 0.3
 SEED_MAX = 2 ** 32 - 1  # seeds are 32-bit (torch.manual_seed overflows past 2**64)
 # A policy name is one plain file name inside --out-dir: no separator, no '..', and no '.'
