@@ -19,9 +19,9 @@ Hyper-parameters are CleanRL's ``ppo.py`` / ``dqn.py`` defaults for CartPole-v1 
 in the cleanrl/ppo model card on Hugging Face: 4 envs, 128-step rollouts, lr 2.5e-4 annealed,
 4 minibatches, 500,000 steps; DQN: lr 2.5e-4, buffer 10,000, target copy every 500 steps,
 batch 128, eps 1 -> 0.05 over half of training, learning starts at 10,000, train every 10
-steps). The reference returns are CleanRL's benchmark table (docs.cleanrl.dev, ppo.py and dqn.py
-pages), about 492 (PPO) and 489 (DQN) at 500,000 steps, quoted from memory: the search tool did
-not return that page.
+steps; both discount at CleanRL's 0.99, not at the project's GAMMA). The reference returns are
+CleanRL's benchmark table (docs.cleanrl.dev, ppo.py and dqn.py pages), about 492 (PPO) and 489
+(DQN) at 500,000 steps, quoted from memory: the search tool did not return that page.
 
 Run: ``python bench/cartpole.py [--steps 500000] [--seed 1]``.
 """
@@ -61,7 +61,7 @@ def run(algo: str, steps: int, seed: int) -> dict:
     if algo == 'ppo':
         env = GymVecEnv('CartPole-v1', 4)
         cfg = PPOConfig(total_steps=steps, learning_rate=2.5e-4, anneal_lr=True, rollout=128,
-                        minibatch_size=128, seed=seed, threads=1)
+                        minibatch_size=128, gamma=0.99, seed=seed, threads=1)
         spec = NetworkSpec(grid_channels=0, extra_features=4, num_actions=2, hidden=64)
         agent = PPO(env, spec, cfg)
     else:
@@ -69,7 +69,7 @@ def run(algo: str, steps: int, seed: int) -> dict:
         cfg = DQNConfig(total_steps=steps, learning_rate=2.5e-4, buffer_size=10_000,
                         batch_size=128, target_update_interval=500, eps_start=1.0,
                         eps_end=0.05, exploration_fraction=0.5, learning_starts=10_000,
-                        train_frequency=10, seed=seed, threads=1)
+                        train_frequency=10, gamma=0.99, seed=seed, threads=1)
         spec = NetworkSpec(grid_channels=0, extra_features=4, num_actions=2, hidden=120)
         agent = DQN(env, spec, cfg)
     start, history = time.perf_counter(), []
