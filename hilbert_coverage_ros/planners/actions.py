@@ -20,6 +20,7 @@ from hilbert_coverage_ros import env
 from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.planners.base import ActionSource
+from hilbert_coverage_ros.planners.curve_guide import curve_guided_action
 from hilbert_coverage_ros.planners.registry import BASELINES
 import numpy as np
 
@@ -52,7 +53,7 @@ class PolicyActions:
         if self.config.curve_action_obs:
             if self.pointer is None:
                 self.pointer = int(self.indexer.rank[y, x])
-            curve_action, self.pointer = env.curve_guided_action(
+            curve_action, self.pointer = curve_guided_action(
                 self.grid_map.free_mask, visited, self.indexer.cells, (x, y), self.pointer)
         hilbert_index = self.indexer.index(x, y) if self.config.hilbert_index_obs else None
         return env.build_observation(

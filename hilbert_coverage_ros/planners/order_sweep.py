@@ -16,9 +16,9 @@
 
 from typing import Optional
 
-from hilbert_coverage_ros import env
-from hilbert_coverage_ros.env import CoverageCore, CurveGuide, MapLayout
+from hilbert_coverage_ros.env import CoverageCore, MapLayout
 from hilbert_coverage_ros.planners.base import Baseline, Unjam
+from hilbert_coverage_ros.planners.curve_guide import curve_guided_action, CurveGuide
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import shortest_path
@@ -87,7 +87,7 @@ class OrderSweep(Baseline):
 
 class OrderActions:
     """
-    An ActionSource without learning: follow a cell order (env.curve_guided_action).
+    An ActionSource without learning: follow a cell order (curve_guided_action).
 
     The robot moves toward the first unvisited cell at or after its pointer in the order
     (cyclically), directly or by BFS, and the pointer only moves on; it starts at the robot's
@@ -108,6 +108,6 @@ class OrderActions:
         x, y = int(cell[0]), int(cell[1])
         if self.pointer is None:
             self.pointer = int(self.rank[y, x])
-        action, self.pointer = env.curve_guided_action(
+        action, self.pointer = curve_guided_action(
             self.free_mask, visited, self.order_cells, (x, y), self.pointer)
         return int(action)
