@@ -32,7 +32,7 @@ import tempfile
 
 from hilbert_coverage_ros import fidelity, orchestrator
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import conversions
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
 import numpy as np
 from rosbags.rosbag2 import Reader
@@ -48,7 +48,7 @@ def keep_out_drops(bag: Path) -> int:
     with Reader(bag) as reader:
         status = [c for c in reader.connections if c.topic.endswith('/status')]
         for conn, _, raw in reader.messages(status):
-            for entry in msgs.statuses_from_diagnostic_array(
+            for entry in conversions.statuses_from_diagnostic_array(
                     store.deserialize_cdr(raw, conn.msgtype)):
                 if entry['name'] == 'spot_bridge/keep_out':
                     last[conn.topic] = int(entry['values']['drops'])
@@ -82,7 +82,8 @@ def run(name: str, zone: str, max_sim_time_s: float, out: Path) -> dict:
     margin = load_ros2_params_yaml(params, '/robot_0/spot_bridge')['keep_out_margin_m']
     zones = safety.parse_keep_out_zones(zone, margin)
     truth = fidelity.robot_positions(str(bag))
-    cells = int((np.asarray(msgs.grid_from_occupancy(observer.coverage_map).data) != 100).sum())
+    coverage = conversions.grid_from_occupancy(observer.coverage_map)
+    cells = int((np.asarray(coverage.data) != 100).sum())
     return {
         'run': name, 'covered': result.covered, 'coverage_ratio': result.coverage_ratio,
         'monitor_cells': cells, 'coverage_time_s': result.coverage_time_s,

@@ -43,14 +43,16 @@ from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core.grid import cell_to_point
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.launch import EXECUTORS, NODE_MODULES
+from hilbert_coverage_ros.runtime.names import fully_qualified_name
 from hilbert_coverage_ros.runtime.params import (
     load_ros2_params_yaml, names_node, node_matches, params_class_of, parse_ros2_params,
     RCL_PARAMETERS, spelling_hint)
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings
-from hilbert_coverage_ros.runtime.sim import (
-    fully_qualified_name, SimBagRecorder, SimExecutor, SimNode)
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_bag import SimBagRecorder
+from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 from hilbert_coverage_ros.runtime.stop import StopRequest
 import numpy as np
 import yaml
@@ -298,13 +300,13 @@ class SwarmObserver:
     @staticmethod
     def _track(track: RobotTrack) -> Callable[[Any], None]:
         def on_odometry(msg: Any) -> None:
-            state = msgs.odometry_to_pose(msg)
+            state = conversions.odometry_to_pose(msg)
             track.add(state.stamp_ns * 1e-9, state.x, state.y)
         return on_odometry
 
     def on_stats(self, msg: Any) -> None:
         """Keep the latest swarm and per-robot coverage statistics."""
-        for status in msgs.statuses_from_diagnostic_array(msg):
+        for status in conversions.statuses_from_diagnostic_array(msg):
             if status['name'] == 'coverage':
                 self.swarm = status['values']
                 self.covered = self.swarm.get('covered') == 'true'
@@ -446,7 +448,7 @@ def write_plot(observer: SwarmObserver, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6, 6))
     if observer.coverage_map is not None:
-        grid = msgs.grid_from_occupancy(observer.coverage_map)
+        grid = conversions.grid_from_occupancy(observer.coverage_map)
         h, w = grid.data.shape
         extent = (grid.origin[0], grid.origin[0] + w * grid.resolution,
                   grid.origin[1], grid.origin[1] + h * grid.resolution)

@@ -22,7 +22,8 @@ test/ on sys.path, whether it runs from the repository root or from colcon's pac
 from collections.abc import Callable
 from typing import Any, Optional
 
-from hilbert_coverage_ros.runtime.sim import SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 
 
 class NodeGraph:

@@ -475,8 +475,10 @@ def test_cli_missing_bag_and_module_entry(tmp_path, capsys):
 def test_bag_recorded_from_the_sim_graph_agrees_with_the_coverage_monitor(tmp_path):
     """A SimBagRecorder bag of the real coverage monitor: fidelity's coverage is the monitor's."""
     from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorNode
-    from hilbert_coverage_ros.runtime import msgs
-    from hilbert_coverage_ros.runtime.sim import SimBagRecorder, SimExecutor, SimNode
+    from hilbert_coverage_ros.runtime import conversions, msgs
+    from hilbert_coverage_ros.runtime.sim import SimNode
+    from hilbert_coverage_ros.runtime.sim_bag import SimBagRecorder
+    from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 
     executor = SimExecutor(start_time_ns=5 * NS)
     monitor = CoverageMonitorNode(SimNode('coverage_monitor', '/', executor, parameter_overrides={
@@ -488,15 +490,16 @@ def test_bag_recorded_from_the_sim_graph_agrees_with_the_coverage_monitor(tmp_pa
     rng = np.random.default_rng(7)
     with SimBagRecorder(executor, tmp_path / 'bag') as recorder:
         executor.spin_for(0.6)  # the first /coverage/map is in the bag before any odometry
-        plan_pub.publish(msgs.path_from_points(np.array([[0.5, 0.5], [3.5, 0.5]]),
-                                               stamp_ns=executor.now_ns))
+        plan_pub.publish(conversions.path_from_points(np.array([[0.5, 0.5], [3.5, 0.5]]),
+                                                      stamp_ns=executor.now_ns))
         cells = np.array([[0, 0], [3, 2]])
         for _ in range(60):
             for robot in range(2):
                 cells[robot] = np.clip(cells[robot] + grid.ACTION_DELTAS[rng.integers(5)], 0,
                                        [3, 2])
                 x, y = cells[robot] + 0.5 + rng.normal(0.0, 0.05, 2)
-                odom_pubs[robot].publish(msgs.odometry(x, y, 0.0, 0.0, 0.0, 0.0, executor.now_ns))
+                odom_pubs[robot].publish(
+                    conversions.odometry(x, y, 0.0, 0.0, 0.0, 0.0, executor.now_ns))
             executor.spin_for(0.1)
         executor.spin_for(0.5)
     assert recorder.counts['/robot_0/odom'] == 60

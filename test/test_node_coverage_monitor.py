@@ -19,7 +19,7 @@ from hilbert_coverage_ros.core.coverage_tracking import (
 )
 from hilbert_coverage_ros.nodes import coverage_monitor as node_module
 from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorNode
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import conversions, msgs
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -41,11 +41,11 @@ class Graph(NodeGraph):
 
     def at(self, robot, x, y, frame_id='odom', age_s=0.0):
         stamp = self.executor.now_ns - int(age_s * 1e9)
-        self.odom[robot].publish(msgs.odometry(x, y, 0.0, 0.0, 0.0, 0.0, stamp, frame_id))
+        self.odom[robot].publish(conversions.odometry(x, y, 0.0, 0.0, 0.0, 0.0, stamp, frame_id))
         self.executor.spin_for(0.1)
 
     def swarm_values(self):
-        return msgs.statuses_from_diagnostic_array(self.stats[-1])[0]['values']
+        return conversions.statuses_from_diagnostic_array(self.stats[-1])[0]['values']
 
 
 def test_topics_and_types():
@@ -63,7 +63,7 @@ def test_map_and_stats_follow_the_robots():
     graph.at(0, 2.0, 1.0)  # cell (1, 0)
     graph.at(0, 0.5, 1.0)  # back in (0, 0): a revisit
     graph.executor.spin_for(0.5)
-    grid = msgs.grid_from_occupancy(graph.maps[-1])
+    grid = conversions.grid_from_occupancy(graph.maps[-1])
     assert grid.frame_id == 'map' and grid.resolution == 2.0 and grid.origin == (-1.0, 0.0)
     expected = np.array([[VISITED, VISITED, UNVISITED], [UNVISITED, UNVISITED, VISITED]])
     assert np.array_equal(grid.data, expected)
@@ -72,7 +72,7 @@ def test_map_and_stats_follow_the_robots():
     assert float(values['coverage_ratio']) == pytest.approx(3 / 6)
     assert float(values['redundancy']) == pytest.approx(4 / 3)
     assert values['covered'] == 'false'
-    robots = msgs.statuses_from_diagnostic_array(graph.stats[-1])[1:]
+    robots = conversions.statuses_from_diagnostic_array(graph.stats[-1])[1:]
     assert [r['hardware_id'] for r in robots] == ['robot_0', 'robot_1']
     assert [r['values']['cells_first_visited'] for r in robots] == ['2', '1']
     for robot, x, y in ((1, 1.0, 3.0), (1, -0.5, 3.0), (0, 4.0, 1.0)):
@@ -86,7 +86,7 @@ def test_map_and_stats_follow_the_robots():
 def test_obstacles_are_marked_in_the_map():
     graph = Graph(map_width_cells=8, map_height_cells=8, map_obstacle_density=0.2, map_seed=3)
     graph.executor.spin_for(0.5)
-    grid = msgs.grid_from_occupancy(graph.maps[-1])
+    grid = conversions.grid_from_occupancy(graph.maps[-1])
     assert np.array_equal(grid.data == OBSTACLE, ~graph.under_test.map.free_mask)
     assert (grid.data == OBSTACLE).sum() > 0
 
@@ -98,7 +98,7 @@ def test_the_ratio_is_over_the_cells_outside_the_keep_out_zones():
     graph.at(0, 0.0, 3.0)  # (0, 1)
     graph.at(1, 2.0, 1.0)  # (1, 0)
     graph.executor.spin_for(0.5)
-    grid = msgs.grid_from_occupancy(graph.maps[-1])
+    grid = conversions.grid_from_occupancy(graph.maps[-1])
     assert grid.data[1, 1] == OBSTACLE and (grid.data == OBSTACLE).sum() == 1
     values = graph.swarm_values()
     assert values['free_cells'] == '5' and float(values['coverage_ratio']) == pytest.approx(3 / 5)
@@ -114,7 +114,7 @@ def test_bad_odometry_is_rejected_and_not_counted():
     graph = Graph()
     graph.at(0, 0.0, 1.0, frame_id='map_wrong')
     graph.at(0, 0.0, 1.0, age_s=3.0)
-    nan = msgs.odometry(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)
+    nan = conversions.odometry(0.0, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)
     nan.pose.pose.position.y = float('nan')
     graph.odom[0].publish(nan)
     graph.executor.spin_for(0.5)

@@ -17,7 +17,7 @@
 from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes import kinematic_sim as node_module
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import conversions, msgs
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -37,14 +37,14 @@ class Graph(NodeGraph):
     def send(self, points, frame_id='odom'):
         traj = trajectory.time_parameterize(np.asarray(points, float), v_max=0.8, a_max=0.5,
                                             omega_max=0.9)
-        msg = msgs.multi_dof_joint_trajectory(traj.t, traj.x, traj.y, traj.theta, traj.vx,
-                                              traj.vy, traj.omega, self.executor.now_ns,
-                                              frame_id=frame_id)
+        msg = conversions.multi_dof_joint_trajectory(traj.t, traj.x, traj.y, traj.theta, traj.vx,
+                                                     traj.vy, traj.omega, self.executor.now_ns,
+                                                     frame_id=frame_id)
         self.command.publish(msg)
         return traj
 
     def pose(self, msg):
-        state = msgs.odometry_to_pose(msg)
+        state = conversions.odometry_to_pose(msg)
         return np.array([state.x, state.y])
 
 
@@ -59,14 +59,14 @@ def test_topics_frames_rate_and_start_pose():
     assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_link')
     assert (truth.header.frame_id, truth.child_frame_id) == ('map', 'base_link')
     assert np.allclose(graph.pose(odom), [1.0, 3.0]) and np.allclose(graph.pose(truth), [1.0, 3.0])
-    assert msgs.time_to_ns(odom.header.stamp) == graph.executor.now_ns
+    assert conversions.time_to_ns(odom.header.stamp) == graph.executor.now_ns
 
 
 def test_tracks_a_trajectory_and_reports_body_frame_twist():
     graph = Graph()
     traj = graph.send([[1.0, 3.0], [1.0, 5.0]])  # north: heading +pi/2
     graph.executor.spin_for(traj.duration / 2)
-    state = msgs.odometry_to_pose(graph.odom[-1])
+    state = conversions.odometry_to_pose(graph.odom[-1])
     assert state.vx > 0.3 and abs(state.vy) < 0.05  # forward in the body frame
     graph.executor.spin_for(traj.duration / 2 + 2.0)
     assert np.allclose(graph.pose(graph.truth[-1]), [1.0, 5.0], atol=0.05)
@@ -78,7 +78,7 @@ def test_an_empty_trajectory_stops_the_robot():
     graph.send([[1.0, 3.0], [9.0, 3.0]])
     graph.executor.spin_for(4.0)
     graph.command.publish(msgs.make('trajectory_msgs/msg/MultiDOFJointTrajectory',
-                                    header=msgs.header(graph.executor.now_ns, 'odom')))
+                                    header=conversions.header(graph.executor.now_ns, 'odom')))
     graph.executor.spin_for(3.0)
     stopped_at = graph.pose(graph.truth[-1])
     graph.executor.spin_for(2.0)
@@ -97,9 +97,9 @@ def test_drift_separates_odometry_from_ground_truth():
 def test_bad_commands_are_refused_with_a_warning_and_the_robot_stays():
     graph = Graph()
     graph.send([[1.0, 3.0], [5.0, 3.0]], frame_id='map')  # Spot takes 'odom' or 'vision'
-    nan = msgs.multi_dof_joint_trajectory([0.0, 1.0], [1.0, 2.0], [3.0, 3.0], [0.0, 0.0],
-                                          [0.0, 0.0], [0.0, 0.0], [0.0, 0.0],
-                                          graph.executor.now_ns, frame_id='odom')
+    nan = conversions.multi_dof_joint_trajectory([0.0, 1.0], [1.0, 2.0], [3.0, 3.0], [0.0, 0.0],
+                                                 [0.0, 0.0], [0.0, 0.0], [0.0, 0.0],
+                                                 graph.executor.now_ns, frame_id='odom')
     nan.points[1].transforms[0].translation.x = float('nan')
     graph.command.publish(nan)
     graph.executor.spin_for(2.0)
@@ -112,8 +112,8 @@ def test_the_robot_guards_its_own_keep_out_zones():
     zone = graph.under_test.spot.zones[0]
     assert len(graph.under_test.spot.zones) == 2 and zone.margin == 0.2
     graph.send([[1.0, 3.0], [7.0, 3.0]])  # straight through the first zone
-    one_point = msgs.multi_dof_joint_trajectory([0.0], [7.0], [3.0], [0.0], [0.0], [0.0], [0.0],
-                                                graph.executor.now_ns, frame_id='odom')
+    one_point = conversions.multi_dof_joint_trajectory(
+        [0.0], [7.0], [3.0], [0.0], [0.0], [0.0], [0.0], graph.executor.now_ns, frame_id='odom')
     graph.command.publish(one_point)  # a lunge across it
     graph.executor.spin_for(6.0)
     assert graph.warned('keep-out zone', 'keep-out zone')
@@ -130,7 +130,7 @@ def test_a_failing_step_is_logged_and_the_simulator_keeps_running(monkeypatch):
     monkeypatch.undo()
     graph.executor.spin_for(0.1)
     # The steps that failed are made up: one state per 20 ms of sim time, none missing.
-    stamps = [msgs.odometry_to_pose(m).stamp_ns for m in graph.odom]
+    stamps = [conversions.odometry_to_pose(m).stamp_ns for m in graph.odom]
     assert stamps == [5_020_000_000 + 20_000_000 * k for k in range(10)]
 
 
@@ -141,7 +141,7 @@ def test_a_late_timer_call_makes_up_every_missed_step():
     graph.executor.now_ns += 100_000_000  # one call 5 periods late
     graph.under_test.step()
     graph.executor.spin_for(0.0)  # deliver (the timers due meanwhile find nothing to do)
-    stamps = [msgs.odometry_to_pose(m).stamp_ns for m in graph.odom]
+    stamps = [conversions.odometry_to_pose(m).stamp_ns for m in graph.odom]
     assert stamps == [5_000_000_000 + 20_000_000 * k for k in range(6)]
     assert len(graph.truth) == 1  # every 5th state
 

@@ -23,7 +23,8 @@ from hilbert_coverage_ros import nodes
 from hilbert_coverage_ros.nodes.planner import PlannerNode
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode, SpotBridgeParams
 from hilbert_coverage_ros.runtime.params import declare_params, param_spec
-from hilbert_coverage_ros.runtime.sim import SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 import pytest
 
 

@@ -24,7 +24,7 @@ from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.nodes import planner as node_module
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import conversions, msgs
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -66,14 +66,14 @@ class Graph(NodeGraph):
 
     def at(self, x, y, speed=0.0, frame_id='odom', age_s=0.0):
         stamp = self.executor.now_ns - int(age_s * 1e9)
-        self.odom.publish(msgs.odometry(x, y, 0.0, speed, 0.0, 0.0, stamp, frame_id))
+        self.odom.publish(conversions.odometry(x, y, 0.0, speed, 0.0, 0.0, stamp, frame_id))
         self.executor.spin_for(0.02)
 
     def at_cell(self, x, y, **kwargs):
         self.at(2.0 * x + 1.0, 2.0 * y + 1.0, **kwargs)
 
     def plan_cells(self, k=-1):
-        points, frame_id, _ = msgs.points_from_path(self.plans[k])
+        points, frame_id, _ = conversions.points_from_path(self.plans[k])
         assert frame_id == 'map'
         return grid.point_to_cell(points, 2.0).tolist()
 
@@ -94,7 +94,7 @@ def test_plan_follows_the_policy_from_the_robot_cell(monkeypatch):
     assert len(graph.plans) == 1
     # East along row 0 to the wall, then north: what the policy picks, cell centre by cell centre.
     assert graph.plan_cells() == [[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]]
-    points, _, stamp = msgs.points_from_path(graph.plans[0])
+    points, _, stamp = conversions.points_from_path(graph.plans[0])
     assert np.allclose(points[0], [1.0, 1.0]) and stamp == 10_000_000_000
     assert EastThenNorthPolicy.calls >= 4
 
@@ -123,8 +123,8 @@ def test_shared_coverage_steers_the_plan_and_the_bfs_detour_is_logged(monkeypatc
     graph = Graph(monkeypatch, stall_steps=1, horizon_cells=8)
     visited = np.ones((3, 4), dtype=bool)
     visited[2, 0] = False  # only the far corner is left
-    graph.coverage.publish(msgs.occupancy_grid(encode_coverage(np.ones((3, 4), bool), visited),
-                                               2.0, stamp_ns=graph.executor.now_ns))
+    graph.coverage.publish(conversions.occupancy_grid(
+        encode_coverage(np.ones((3, 4), bool), visited), 2.0, stamp_ns=graph.executor.now_ns))
     graph.at_cell(3, 0)
     cells = graph.plan_cells()
     assert cells[0] == [3, 0] and cells[-1] == [0, 2]
@@ -135,7 +135,7 @@ def test_shared_coverage_steers_the_plan_and_the_bfs_detour_is_logged(monkeypatc
 
 def test_no_plan_once_everything_is_covered(monkeypatch):
     graph = Graph(monkeypatch)
-    graph.coverage.publish(msgs.occupancy_grid(
+    graph.coverage.publish(conversions.occupancy_grid(
         encode_coverage(np.ones((3, 4), bool), np.ones((3, 4), bool)), 2.0,
         stamp_ns=graph.executor.now_ns))
     graph.at_cell(1, 1)
@@ -159,7 +159,7 @@ def test_plans_go_around_a_keep_out_zone_and_cover_the_rest(monkeypatch):
     assert graph.under_test.planner.complete
     assert graph.logged('INFO', '10 free')
     for plan in graph.plans:
-        points, _, _ = msgs.points_from_path(plan)
+        points, _, _ = conversions.points_from_path(plan)
         cells = grid.point_to_cell(points, 2.0).tolist()
         assert [2, 0] not in cells and [2, 1] not in cells
         # The bridge's own check: no waypoint and no segment between two enters the zone.
@@ -172,13 +172,13 @@ def test_bad_messages_are_rejected_and_never_reach_the_robot(monkeypatch):
     graph = Graph(monkeypatch)
     graph.at_cell(0, 0, frame_id='base_link')
     graph.at_cell(0, 0, age_s=2.0)
-    nan = msgs.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)
+    nan = conversions.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)
     nan.pose.pose.position.x = float('nan')
     graph.odom.publish(nan)
-    graph.coverage.publish(msgs.occupancy_grid(np.zeros((5, 5), np.int8), 2.0,
-                                               stamp_ns=graph.executor.now_ns))
-    graph.coverage.publish(msgs.occupancy_grid(np.zeros((3, 4), np.int8), 2.0, frame_id='odom',
-                                               stamp_ns=graph.executor.now_ns))
+    graph.coverage.publish(conversions.occupancy_grid(np.zeros((5, 5), np.int8), 2.0,
+                                                      stamp_ns=graph.executor.now_ns))
+    graph.coverage.publish(conversions.occupancy_grid(
+        np.zeros((3, 4), np.int8), 2.0, frame_id='odom', stamp_ns=graph.executor.now_ns))
     graph.executor.spin_for(0.1)
     assert graph.plans == []
     assert graph.warned("frame_id 'base_link'", 'stale', 'non-finite', "not this planner's",
@@ -289,10 +289,11 @@ def test_never_plans_into_a_cell_another_robot_occupies_or_reserved(monkeypatch)
     robot_2_plan = graph.probe.create_publisher(msgs.Path, '/robot_2/waypoints', 10)
     now = graph.executor.now_ns
     where = ((1.0, 1.0), (5.0, 1.0), (7.0, 5.0))
-    poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'), poses=[
-        msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in where]))
+    poses.publish(msgs.make('nav_msgs/msg/Path', header=conversions.header(now, 'map'), poses=[
+        conversions.pose_stamped(x, y, 0.0, 'map', now) for x, y in where]))
     graph.executor.spin_for(0.02)  # robot_1 stands in cell (2, 0), robot_2 in (3, 2) ...
-    robot_2_plan.publish(msgs.path_from_points(  # ... and will move to (3, 1), (2, 1), (1, 1)
+    # ... and will move to (3, 1), (2, 1), (1, 1)
+    robot_2_plan.publish(conversions.path_from_points(
         grid.cell_to_point(np.array([[3, 2], [3, 1], [2, 1], [1, 1], [1, 2]]), 2.0),
         stamp_ns=now))
     graph.executor.spin_for(0.02)
@@ -310,8 +311,8 @@ def test_keep_apart_off_plans_as_before(monkeypatch):
     graph = Graph(monkeypatch, keep_apart=False)
     poses = graph.probe.create_publisher(msgs.Path, '/swarm/poses', 10)
     now = graph.executor.now_ns
-    poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'), poses=[
-        msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in ((1.0, 1.0), (5.0, 1.0))]))
+    poses.publish(msgs.make('nav_msgs/msg/Path', header=conversions.header(now, 'map'), poses=[
+        conversions.pose_stamped(x, y, 0.0, 'map', now) for x, y in ((1.0, 1.0), (5.0, 1.0))]))
     graph.executor.spin_for(0.02)
     graph.at_cell(0, 0)
     assert graph.plan_cells() == [[0, 0], [1, 0], [2, 0], [3, 0], [3, 1]]

@@ -21,8 +21,9 @@ from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
 from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo
-from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.sim import SimNode, SimTime
+from hilbert_coverage_ros.runtime import conversions, msgs
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_clock import SimTime
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -41,19 +42,19 @@ class Graph(NodeGraph):
         self.odom_timer = self.probe.create_timer(0.02, self.publish_odom)
 
     def publish_odom(self):
-        self.odom.publish(msgs.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.executor.now_ns))
+        self.odom.publish(conversions.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, self.executor.now_ns))
 
     def plan(self, points, frame_id='map', v_max=0.8):
         traj = trajectory.time_parameterize(np.asarray(points, float), v_max=v_max, a_max=0.5,
                                             omega_max=0.9)
-        return traj, msgs.multi_dof_joint_trajectory(
+        return traj, conversions.multi_dof_joint_trajectory(
             traj.t, traj.x, traj.y, traj.theta, traj.vx, traj.vy, traj.omega,
             self.executor.now_ns, frame_id=frame_id)
 
     def setpoints(self, t, x, y, reference_ns=None):
         """Build a message of raw SE(2) poses, heading 0, not time-parameterised."""
         zeros = np.zeros(len(t))
-        return msgs.multi_dof_joint_trajectory(
+        return conversions.multi_dof_joint_trajectory(
             t, x, y, zeros, zeros, zeros, zeros,
             self.executor.now_ns if reference_ns is None else reference_ns)
 
@@ -65,7 +66,7 @@ class Graph(NodeGraph):
         return [c for c in self.commands if not c.points]
 
     def statuses(self):
-        return {s['name']: s for s in msgs.statuses_from_diagnostic_array(self.status[-1])}
+        return {s['name']: s for s in conversions.statuses_from_diagnostic_array(self.status[-1])}
 
 
 def test_topics_and_types():
@@ -83,9 +84,9 @@ def test_forwards_a_trajectory_in_the_command_frame_with_its_reference_time():
     traj, msg = graph.plan([[1.0, 1.0], [3.0, 1.0]])
     graph.send(msg)
     assert len(graph.commands) == 1
-    command = msgs.se2_from_trajectory(graph.commands[0])
+    command = conversions.se2_from_trajectory(graph.commands[0])
     assert command.frame_id == 'odom'
-    assert command.reference_ns == msgs.time_to_ns(msg.header.stamp)
+    assert command.reference_ns == conversions.time_to_ns(msg.header.stamp)
     assert np.allclose(command.t, traj.t) and np.allclose(command.x, traj.x)
     assert np.allclose(command.theta, traj.theta)
     graph.executor.spin_for(1.0)
@@ -122,7 +123,7 @@ def test_frozen_odometry_stops_the_robot_within_odom_timeout_of_its_stamp():
     frozen_ns = graph.executor.now_ns
     graph.odom_timer.cancel()  # the driver keeps publishing, always the same sample
     graph.odom_timer = graph.probe.create_timer(0.02, lambda: graph.odom.publish(
-        msgs.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, frozen_ns)))
+        conversions.odometry(1.0, 1.0, 0.0, 0.0, 0.0, 0.0, frozen_ns)))
     graph.executor.spin_for(0.3)
     assert graph.stops() == []
     graph.executor.spin_for(0.15)  # odom_timeout_s + one control period after that stamp
@@ -164,7 +165,7 @@ def test_absurd_odometry_counts_as_none_and_stops_the_robot():
     graph.send(graph.plan([[1.0, 1.0], [9.0, 1.0]])[1])
     graph.odom_timer.cancel()
     graph.odom_timer = graph.probe.create_timer(0.02, lambda: graph.odom.publish(
-        msgs.odometry(1e308, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)))
+        conversions.odometry(1e308, 1.0, 0.0, 0.0, 0.0, 0.0, graph.executor.now_ns)))
     graph.executor.spin_for(0.6)
     assert len(graph.stops()) == 1 and graph.log('ERROR') == []
     assert any('odom: rejected: odom: position' in w for w in graph.warnings())
@@ -200,7 +201,7 @@ def test_bad_trajectories_are_rejected_and_never_reach_the_robot():
     graph = Graph()
     graph.executor.spin_for(0.1)
     graph.send(msgs.make('trajectory_msgs/msg/MultiDOFJointTrajectory',
-                         header=msgs.header(graph.executor.now_ns, 'map')))
+                         header=conversions.header(graph.executor.now_ns, 'map')))
     graph.send(graph.plan([[1.0, 1.0], [3.0, 1.0]], frame_id='odom')[1])
     nan = graph.plan([[1.0, 1.0], [3.0, 1.0]])[1]
     nan.points[3].transforms[0].translation.y = float('nan')
@@ -263,11 +264,11 @@ class RobotGraph(NodeGraph):
     def drive(self, t, x, y, seconds):
         """Send raw setpoints (heading 0) due now; return the ground truth (x, y, speed) after."""
         zeros = np.zeros(len(t))
-        self.trajectory.publish(msgs.multi_dof_joint_trajectory(
+        self.trajectory.publish(conversions.multi_dof_joint_trajectory(
             t, x, y, zeros, zeros, zeros, zeros, self.executor.now_ns))
         start = len(self.truth)
         self.executor.spin_for(seconds)
-        poses = [msgs.odometry_to_pose(m) for m in self.truth[start:]]
+        poses = [conversions.odometry_to_pose(m) for m in self.truth[start:]]
         return np.array([[p.x, p.y, np.hypot(p.vx, p.vy)] for p in poses])
 
 
@@ -406,8 +407,9 @@ def publish_swarm_poses(graph):
     if graph.others_xy is None:
         return
     now = graph.executor.now_ns
-    poses = [msgs.pose_stamped(x, y, 0.0, 'map', now) for x, y in [(1.0, 1.0), *graph.others_xy]]
-    graph.poses.publish(msgs.make('nav_msgs/msg/Path', header=msgs.header(now, 'map'),
+    poses = [conversions.pose_stamped(x, y, 0.0, 'map', now)
+             for x, y in [(1.0, 1.0), *graph.others_xy]]
+    graph.poses.publish(msgs.make('nav_msgs/msg/Path', header=conversions.header(now, 'map'),
                                   poses=poses))
 
 
@@ -457,7 +459,7 @@ def test_a_trajectory_toward_another_robot_is_held_and_resumed_once_clear():
     swarm_poses(graph, (2.4, 8.0))  # robot_1 moved off
     graph.executor.spin_for(1.0)
     assert len(graph.commands) == 1 and graph.stops() == []
-    resumed = msgs.se2_from_trajectory(graph.commands[0])
+    resumed = conversions.se2_from_trajectory(graph.commands[0])
     assert np.hypot(resumed.x[0] - 1.0, resumed.y[0] - 1.0) < 0.1  # from where it stands
     assert graph.statuses()['spot_bridge/separation']['message'] == 'clear'
     assert graph.statuses()['spot_bridge/separation']['values']['holds'] == '1'

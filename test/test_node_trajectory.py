@@ -19,7 +19,7 @@ import dataclasses
 from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes import trajectory as node_module
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryNode, TrajectoryParams
-from hilbert_coverage_ros.runtime import msgs
+from hilbert_coverage_ros.runtime import conversions, msgs
 from node_harness import NodeGraph, raising
 import numpy as np
 import pytest
@@ -44,7 +44,8 @@ class Graph(NodeGraph):
 
     def plan(self, points, frame_id='map', age_s=0.0):
         stamp = self.executor.now_ns - int(age_s * 1e9)
-        return msgs.path_from_points(np.asarray(points, float), frame_id=frame_id, stamp_ns=stamp)
+        return conversions.path_from_points(np.asarray(points, float), frame_id=frame_id,
+                                            stamp_ns=stamp)
 
 
 L_PLAN = [[1.0, 1.0], [3.0, 1.0], [5.0, 1.0], [5.0, 3.0]]
@@ -67,8 +68,8 @@ def test_setpoints_follow_the_plan_within_the_limits():
     assert len(graph.trajectories) == 1 and len(graph.paths) == 1
     traj = graph.trajectories[0]
     assert traj.header.frame_id == 'map'
-    assert msgs.time_to_ns(traj.header.stamp) == graph.sent_ns  # reference time: arrival
-    sp = msgs.se2_from_trajectory(traj)
+    assert conversions.time_to_ns(traj.header.stamp) == graph.sent_ns  # reference time: arrival
+    sp = conversions.se2_from_trajectory(traj)
     assert sp.t[0] == 0.0 and np.all(np.diff(sp.t) > 0)
     assert (sp.x[0], sp.y[0]) == pytest.approx((1.0, 1.0))
     assert (sp.x[-1], sp.y[-1]) == pytest.approx((5.0, 3.0))
@@ -82,7 +83,7 @@ def test_setpoints_follow_the_plan_within_the_limits():
     assert accel.max() <= LIMITS['a_max_mps2'] * 1.05
     assert speed[0] == 0.0 and speed[-1] == 0.0
     # trajectory_path carries the same samples.
-    points, frame_id, _ = msgs.points_from_path(graph.paths[0])
+    points, frame_id, _ = conversions.points_from_path(graph.paths[0])
     assert frame_id == 'map' and np.allclose(points, np.column_stack([sp.x, sp.y]))
     assert graph.warnings() == []
 
@@ -91,8 +92,8 @@ def test_tighter_limits_give_a_slower_trajectory():
     fast, slow = Graph(**LIMITS), Graph(v_max_mps=0.4, a_max_mps2=0.4, omega_max_radps=0.8)
     for graph in (fast, slow):
         graph.send(graph.plan(L_PLAN))
-    t_fast = msgs.se2_from_trajectory(fast.trajectories[0]).t[-1]
-    sp = msgs.se2_from_trajectory(slow.trajectories[0])
+    t_fast = conversions.se2_from_trajectory(fast.trajectories[0]).t[-1]
+    sp = conversions.se2_from_trajectory(slow.trajectories[0])
     assert sp.t[-1] > t_fast
     assert np.hypot(sp.vx, sp.vy).max() <= 0.4 + 1e-6
 
@@ -102,8 +103,8 @@ def test_heading_steps_turn_in_rest_to_rest_pieces_of_at_most_30_degrees():
     continuous, stepped = Graph(**LIMITS), Graph(**LIMITS, heading_step_deg=30.0)
     for graph in (continuous, stepped):
         graph.send(graph.plan(L_PLAN))
-    sp_c = msgs.se2_from_trajectory(continuous.trajectories[0])
-    sp = msgs.se2_from_trajectory(stepped.trajectories[0])
+    sp_c = conversions.se2_from_trajectory(continuous.trajectories[0])
+    sp = conversions.se2_from_trajectory(stepped.trajectories[0])
     alpha = TrajectoryParams.alpha_max_radps2
     # The continuous turn reaches omega_max; a 30-degree piece from rest to rest cannot.
     assert np.abs(sp_c.omega).max() == pytest.approx(LIMITS['omega_max_radps'])
@@ -115,7 +116,8 @@ def test_heading_steps_turn_in_rest_to_rest_pieces_of_at_most_30_degrees():
 
 def test_bad_waypoints_are_rejected_with_a_warning_and_never_published():
     graph = Graph()
-    graph.send(msgs.make('nav_msgs/msg/Path', header=msgs.header(graph.executor.now_ns, 'map')))
+    graph.send(msgs.make('nav_msgs/msg/Path',
+                         header=conversions.header(graph.executor.now_ns, 'map')))
     graph.send(graph.plan(L_PLAN, frame_id='odom'))
     graph.send(graph.plan(L_PLAN, age_s=5.0))
     graph.send(graph.plan([[1.0, 1.0]]))

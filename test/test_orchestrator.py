@@ -27,7 +27,7 @@ from hilbert_coverage_ros.core.hilbert import HilbertIndexer
 from hilbert_coverage_ros.orchestrator import (
     overlay_sections, overrides_for, process_plan, run_sim, SwarmConfig)
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.runtime import launch, msgs
+from hilbert_coverage_ros.runtime import conversions, launch, msgs
 from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
 import numpy as np
@@ -51,7 +51,7 @@ class FakeKinematicSim:
         now = self.node.get_clock().now().nanoseconds
         x = min(now * 1e-9, 3.0) * SPEED_MPS
         for pub, frame in ((self.odom, 'odom'), (self.truth, 'map')):
-            pub.publish(msgs.odometry(x, 0.5, 0.0, SPEED_MPS, 0.0, 0.0, now, frame))
+            pub.publish(conversions.odometry(x, 0.5, 0.0, SPEED_MPS, 0.0, 0.0, now, frame))
 
 
 class FakeMonitor:
@@ -79,8 +79,8 @@ class FakeMonitor:
             'coverage_time_s': 2.5, 'covered': 'true' if done else 'false'}}]
         statuses += [{'name': f'coverage/robot_{i}', 'values': {'cells_first_visited': 3 + i}}
                      for i in range(self.robots)]
-        self.stats.publish(msgs.diagnostic_array(statuses, now))
-        self.map.publish(msgs.occupancy_grid([[0, 50], [100, 50]], 1.0, stamp_ns=now))
+        self.stats.publish(conversions.diagnostic_array(statuses, now))
+        self.map.publish(conversions.occupancy_grid([[0, 50], [100, 50]], 1.0, stamp_ns=now))
 
 
 class FakePlanner:
@@ -442,7 +442,7 @@ def test_four_robots_cover_every_cell_outside_a_keep_out_zone_and_never_enter_it
     with Reader(tmp_path / 'bag') as reader:
         status = [c for c in reader.connections if c.topic.endswith('/status')]
         for conn, _, raw in reader.messages(status):
-            for entry in msgs.statuses_from_diagnostic_array(
+            for entry in conversions.statuses_from_diagnostic_array(
                     store.deserialize_cdr(raw, conn.msgtype)):
                 if entry['name'] == 'spot_bridge/keep_out':
                     drops[conn.topic] = entry['values']['drops']
@@ -519,7 +519,8 @@ def test_a_failing_node_leaves_a_finished_bag(tmp_path, monkeypatch):
     def storm(node):
         publisher = node.create_publisher(msgs.Path, 'loop', 10)
         node.create_subscription(msgs.Path, 'loop', publisher.publish, 10)
-        node.create_timer(0.5, lambda: publisher.publish(msgs.path_from_points([[0.0, 0.0]])))
+        node.create_timer(
+            0.5, lambda: publisher.publish(conversions.path_from_points([[0.0, 0.0]])))
     monkeypatch.setattr(orchestrator, 'load_node_class', {**FAKES, 'trajectory': storm}.get)
     with pytest.raises(RuntimeError, match='message storm'):
         run_sim(config(tmp_path, robots=1))

@@ -22,7 +22,8 @@ from hilbert_coverage_ros.runtime.params import (
     check_ranges, declare_params, in_range, load_ros2_params_yaml, node_matches, param,
     param_spec, parameter_descriptor, ParameterValueRefused, params_file_mismatches,
     range_refusal)
-from hilbert_coverage_ros.runtime.sim import SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 import pytest
 
 

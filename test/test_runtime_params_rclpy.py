@@ -34,7 +34,8 @@ from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
 from hilbert_coverage_ros.runtime.params import (
     declare_params, param_spec, PARAMETER_TYPES, range_refusal)
-from hilbert_coverage_ros.runtime.sim import SimExecutor, SimNode
+from hilbert_coverage_ros.runtime.sim import SimNode
+from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 from hypothesis import given, settings, strategies as st
 import pytest
 

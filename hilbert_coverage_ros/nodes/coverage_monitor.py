@@ -38,7 +38,7 @@ from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
     MIN_TIME_S, now_ns, NS_PER_S)
 from hilbert_coverage_ros.robots.keep_apart import SWARM_POSES_TOPIC
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, param
 import numpy as np
 
@@ -114,7 +114,7 @@ class CoverageMonitorNode:
     def on_odom(self, robot: int, msg: Any) -> None:
         """Record the cell robot `robot` is in."""
         p = self.params
-        state = msgs.odometry_to_pose(msg)
+        state = conversions.odometry_to_pose(msg)
         check_frame(f'/{self.robot_names[robot]}/odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh(f'/{self.robot_names[robot]}/odom', state.stamp_ns, now_ns(self.node),
                     p.max_odom_age_s)
@@ -127,20 +127,20 @@ class CoverageMonitorNode:
     def publish_poses(self) -> None:
         """Publish every robot's latest pose, each stamped with its odometry's stamp."""
         frame = self.params.map_frame
-        poses = [msgs.pose_stamped(x, y, theta, frame, stamp)
+        poses = [conversions.pose_stamped(x, y, theta, frame, stamp)
                  for x, y, theta, stamp in self.poses]
         self.poses_pub.publish(msgs.make('nav_msgs/msg/Path',
-                                         header=msgs.header(now_ns(self.node), frame),
+                                         header=conversions.header(now_ns(self.node), frame),
                                          poses=poses))
 
     def publish(self) -> None:
         """Publish the coverage map and the stats."""
         now = now_ns(self.node)
-        self.map_pub.publish(msgs.occupancy_grid(
+        self.map_pub.publish(conversions.occupancy_grid(
             self.tracker.coverage_grid(), self.map.resolution, self.map.origin,
             frame_id=self.params.map_frame, stamp_ns=now))
         stats = self.tracker.stats()
-        self.stats_pub.publish(msgs.diagnostic_array(
+        self.stats_pub.publish(conversions.diagnostic_array(
             stats_statuses(stats, self.robot_names, self.params.map_yaml or 'generated'), now))
         if stats.covered and not self.announced_covered:
             self.announced_covered = True

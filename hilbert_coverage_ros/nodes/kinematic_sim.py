@@ -36,7 +36,7 @@ from hilbert_coverage_ros.nodes.common import (
     MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, INT64_MAX, param
 import numpy as np
 
@@ -145,7 +145,7 @@ class KinematicSimNode:
 
     def on_trajectory(self, msg: Any) -> None:
         """Hand a trajectory command to the model (no points: stop)."""
-        setpoints = msgs.se2_from_trajectory(msg)
+        setpoints = conversions.se2_from_trajectory(msg)
         if not len(setpoints.t):
             self.spot.stop()
             return
@@ -187,7 +187,7 @@ class KinematicSimNode:
         p = self.params
         state = self.spot.robot_state()
         vx, vy = world_to_body(state.vx, state.vy, state.theta)
-        self.odom_pub.publish(msgs.odometry(
+        self.odom_pub.publish(conversions.odometry(
             state.x, state.y, state.theta, vx, vy, state.omega, stamp_ns,
             frame_id=p.odom_frame, child_frame_id=p.base_frame,
             position_variance=p.odom_position_noise_m ** 2))
@@ -197,7 +197,7 @@ class KinematicSimNode:
         x, y, theta = self.spot.ground_truth()
         tvx, tvy, tomega = self.spot.ground_truth_velocity()
         bvx, bvy = world_to_body(tvx, tvy, theta)
-        self.truth_pub.publish(msgs.odometry(
+        self.truth_pub.publish(conversions.odometry(
             x, y, theta, bvx, bvy, tomega, stamp_ns, frame_id=p.world_frame,
             child_frame_id=p.base_frame))
 

@@ -42,7 +42,7 @@ from hilbert_coverage_ros.planners.planning import CoveragePlanner, locate, make
 from hilbert_coverage_ros.robots.keep_apart import (
     clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
     reserved_cells, swarm_member, SWARM_POSES_TOPIC)
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, INT64_MAX, param
 import numpy as np
 
@@ -131,7 +131,7 @@ class PlannerNode:
     def on_odom(self, msg: Any) -> None:
         """Update the grid model from the robot's pose; publish a new plan when one is due."""
         p = self.params
-        state = msgs.odometry_to_pose(msg)
+        state = conversions.odometry_to_pose(msg)
         now = now_ns(self.node)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_fresh('odom', state.stamp_ns, now, p.max_odom_age_s)
@@ -145,7 +145,7 @@ class PlannerNode:
 
     def on_swarm_poses(self, msg: Any) -> None:
         """Keep the other robots' poses; subscribe to the plans of robots not seen before."""
-        points, stamps = msgs.stamped_points_from_path(msg)
+        points, stamps = conversions.stamped_points_from_path(msg)
         check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.map_frame)
         prefix, own = self.member
         for index, (point, stamp) in enumerate(zip(points.tolist(), stamps.tolist(), strict=True)):
@@ -162,7 +162,7 @@ class PlannerNode:
 
     def _plan_callback(self, index: int):
         def on_plan(msg: Any) -> None:
-            points, frame_id, _ = msgs.points_from_path(msg)
+            points, frame_id, _ = conversions.points_from_path(msg)
             check_frame(f'robot {index} waypoints', frame_id, self.params.map_frame)
             self.neighbour_plans[index] = grid.point_to_cell(points, self.map.resolution,
                                                              self.map.origin)
@@ -197,7 +197,7 @@ class PlannerNode:
 
     def on_coverage(self, msg: Any) -> None:
         """Merge the swarm's coverage map into the grid model."""
-        grid_arrays = msgs.grid_from_occupancy(msg)
+        grid_arrays = conversions.grid_from_occupancy(msg)
         check_frame(COVERAGE_TOPIC, grid_arrays.frame_id, self.params.map_frame)
         if (grid_arrays.data.shape != self.map.free_mask.shape
                 or not np.isclose(grid_arrays.resolution, self.map.resolution)
@@ -227,8 +227,8 @@ class PlannerNode:
             # Held off its cell centre (the bridge keeps robots apart): start where it stands,
             # or the bridge would refuse a trajectory that begins away from the robot.
             points[0] = self.position
-        self.waypoints_pub.publish(msgs.path_from_points(points, frame_id=self.params.map_frame,
-                                                         stamp_ns=now))
+        self.waypoints_pub.publish(conversions.path_from_points(
+            points, frame_id=self.params.map_frame, stamp_ns=now))
         logger.debug(f'plan {self.planner.plans_published} ({update.reason}): '
                      f'{len(update.cells) - 1} moves from cell {update.cells[0].tolist()}')
 

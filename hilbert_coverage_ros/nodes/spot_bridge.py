@@ -49,7 +49,7 @@ from hilbert_coverage_ros.robots import keep_apart
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
@@ -120,9 +120,9 @@ class SpotBridgeParams:
         safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
 
-def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason: Optional[str],
-                    zones: list, params: SpotBridgeParams,
-                    pose: Optional[msgs.Odom2D] = None) -> np.ndarray:
+def gate_trajectory(setpoints: conversions.Se2Setpoints, now_s: float,
+                    watchdog_reason: Optional[str], zones: list, params: SpotBridgeParams,
+                    pose: Optional[conversions.Odom2D] = None) -> np.ndarray:
     """
     Return the (M, 4) timed poses of a trajectory the robot may execute, else raise ValueError.
 
@@ -167,7 +167,7 @@ class TopicSpotSdk:
         self.executing = False
         self.state: Optional[RobotState] = None
 
-    def observe_odometry(self, state: msgs.Odom2D) -> None:
+    def observe_odometry(self, state: conversions.Odom2D) -> None:
         """Take the robot state from an odometry sample (twist rotated back to the frame)."""
         c, s = math.cos(state.theta), math.sin(state.theta)
         self.state = RobotState(
@@ -212,7 +212,7 @@ class TopicSpotSdk:
         if self.lease is None:
             return CommandResult(False, self.commands, 'no lease held')
         zeros = np.zeros(len(points))
-        self.publisher.publish(msgs.multi_dof_joint_trajectory(
+        self.publisher.publish(conversions.multi_dof_joint_trajectory(
             points[:, 0], points[:, 1], points[:, 2], points[:, 3], zeros, zeros, zeros,
             reference_ns=round(reference_time_s * NS_PER_S), frame_id=frame))
         self.executing = True
@@ -225,8 +225,9 @@ class TopicSpotSdk:
         """Publish the stop command (a trajectory without points)."""
         self.publisher.publish(msgs.make(
             'trajectory_msgs/msg/MultiDOFJointTrajectory',
-            header=msgs.header(0 if self.state is None else round(self.state.time_s * NS_PER_S),
-                               self.frame_id)))
+            header=conversions.header(
+                0 if self.state is None else round(self.state.time_s * NS_PER_S),
+                self.frame_id)))
         self.executing = False
 
     def robot_state(self) -> RobotState:
@@ -262,7 +263,7 @@ class SpotBridgeNode:
         self.node = node
         self.params = p = declare_params(node, SpotBridgeParams)
         self.zones = safety.parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
-        self.pose: Optional[msgs.Odom2D] = None  # latest accepted odometry
+        self.pose: Optional[conversions.Odom2D] = None  # latest accepted odometry
         # The watchdog ages inputs on a clock that never steps: a jump of ROS time (a
         # /clock restart, an NTP step) must neither blind it nor trip it.
         self.steady = steady_clock(node)
@@ -333,7 +334,7 @@ class SpotBridgeNode:
         p = self.params
         now = self.now_s()
         try:
-            setpoints = msgs.se2_from_trajectory(msg)
+            setpoints = conversions.se2_from_trajectory(msg)
             poses = gate_trajectory(setpoints, now, self.watchdog.reason(self.steady_s(), now),
                                     self.zones, p, self.pose)
         except ValueError as exc:
@@ -365,7 +366,7 @@ class SpotBridgeNode:
 
     def on_swarm_poses(self, msg: Any) -> None:
         """Keep the swarm's latest poses (aged when used: a silent monitor leaves none)."""
-        points, stamps = msgs.stamped_points_from_path(msg)
+        points, stamps = conversions.stamped_points_from_path(msg)
         check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.trajectory_frame)
         self.swarm_poses = (points, stamps)
         self.refresh_others()
@@ -448,7 +449,7 @@ class SpotBridgeNode:
         last new stamp arrived, whatever ROS time does meanwhile.
         """
         p = self.params
-        state = msgs.odometry_to_pose(msg)
+        state = conversions.odometry_to_pose(msg)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
         if self.pose is not None and state.stamp_ns <= self.pose.stamp_ns:
@@ -552,7 +553,7 @@ class SpotBridgeNode:
             {'name': 'spot_bridge/last_command', 'level': 'OK', 'message': self.last_command,
              'values': dict(self.counts)},
         ]
-        self.status_pub.publish(msgs.diagnostic_array(statuses, now_ns(self.node)))
+        self.status_pub.publish(conversions.diagnostic_array(statuses, now_ns(self.node)))
 
 
 def main() -> None:

@@ -28,7 +28,7 @@ from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
     MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, Rejected)
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
@@ -99,17 +99,17 @@ class TrajectoryNode:
     def on_waypoints(self, msg: Any) -> None:
         """Time-parameterise a plan and publish it with the reference time 'now'."""
         p = self.params
-        points, frame_id, stamp_ns = msgs.points_from_path(msg)
+        points, frame_id, stamp_ns = conversions.points_from_path(msg)
         now = now_ns(self.node)
         check_frame('waypoints', frame_id, p.frame_id)
         check_fresh('waypoints', stamp_ns, now, p.max_waypoints_age_s)
         if len(points) < 2:
             raise Rejected(f'waypoints: {len(points)} pose(s), a plan needs at least 2')
         samples = p.parameterize(points)
-        self.trajectory_pub.publish(msgs.multi_dof_joint_trajectory(
+        self.trajectory_pub.publish(conversions.multi_dof_joint_trajectory(
             samples.t, samples.x, samples.y, samples.theta, samples.vx, samples.vy,
             samples.omega, reference_ns=now, frame_id=frame_id))
-        self.path_pub.publish(msgs.path_from_points(
+        self.path_pub.publish(conversions.path_from_points(
             np.column_stack([samples.x, samples.y]), samples.theta, frame_id=frame_id,
             stamp_ns=now))
 

@@ -28,7 +28,7 @@ import signal
 import time
 from typing import Any, Optional, TYPE_CHECKING
 
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.launch import Child, first_dead
 
 if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects only
@@ -77,7 +77,7 @@ class SimClockPublisher:
         """Step the clock once and publish it."""
         self.now_ns += self.step_ns
         self.steps += 1
-        self._pub.publish(self._cls(clock=msgs.time_msg(self.now_ns)))
+        self._pub.publish(self._cls(clock=conversions.time_msg(self.now_ns)))
 
 
 @dataclass
