@@ -33,7 +33,7 @@ import tempfile
 from hilbert_coverage_ros import fidelity, orchestrator
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import conversions
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
 import numpy as np
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores

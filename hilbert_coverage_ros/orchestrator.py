@@ -46,7 +46,7 @@ from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.launch import EXECUTORS, NODE_MODULES
 from hilbert_coverage_ros.runtime.names import fully_qualified_name
-from hilbert_coverage_ros.runtime.params import (
+from hilbert_coverage_ros.runtime.params_file import (
     load_ros2_params_yaml, names_node, node_matches, params_class_of, parse_ros2_params,
     RCL_PARAMETERS, spelling_hint)
 from hilbert_coverage_ros.runtime.ros_swarm import ClockSettings

@@ -37,7 +37,7 @@ from hilbert_coverage_ros.nodes.common import MapParams
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
 from hilbert_coverage_ros.planners.planning import BASELINE_PREFIX
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
 import numpy as np
 
 # Methods of the paper's Spot section: label -> planner `policy` parameter.

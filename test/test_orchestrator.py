@@ -29,7 +29,7 @@ from hilbert_coverage_ros.orchestrator import (
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import conversions, launch, msgs
 from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader

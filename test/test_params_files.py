@@ -23,7 +23,7 @@ from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode, Kinematic
 from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
 from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode, SpotBridgeParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryNode, TrajectoryParams
-from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, params_file_mismatches
+from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml, params_file_mismatches
 from hilbert_coverage_ros.runtime.sim import SimNode
 from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 import pytest

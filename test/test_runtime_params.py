@@ -12,16 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests for runtime.params: dataclass parameters and ROS 2 parameter files."""
+"""Tests for runtime.params (dataclass parameters) and runtime.params_file (ROS 2 YAML files)."""
 
 import dataclasses
 import math
 import types
 
 from hilbert_coverage_ros.runtime.params import (
-    check_ranges, declare_params, in_range, load_ros2_params_yaml, node_matches, param,
-    param_spec, parameter_descriptor, ParameterValueRefused, params_file_mismatches,
-    range_refusal)
+    check_ranges, declare_params, in_range, param, param_spec, parameter_descriptor,
+    ParameterValueRefused, range_refusal)
+from hilbert_coverage_ros.runtime.params_file import (
+    load_ros2_params_yaml, node_matches, params_file_mismatches)
 from hilbert_coverage_ros.runtime.sim import SimNode
 from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 import pytest

@@ -29,7 +29,7 @@ from typing import Any, Optional
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.launch import EXECUTOR_ENV, EXECUTORS
 from hilbert_coverage_ros.runtime.names import fully_qualified_name
-from hilbert_coverage_ros.runtime.params import (
+from hilbert_coverage_ros.runtime.params_file import (
     params_class_of, parse_ros2_params, spelling_hint, unknown_parameters)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 import rclpy

@@ -28,7 +28,8 @@ from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.names import (
     fully_qualified_name, normalize_namespace, resolve_topic_name, validate_node_name)
 from hilbert_coverage_ros.runtime.params import (
-    load_ros2_params_yaml, ParameterValueRefused, range_refusal, ros_type_code)
+    ParameterValueRefused, range_refusal, ros_type_code)
+from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
 from hilbert_coverage_ros.runtime.qos import spec_of
 from hilbert_coverage_ros.runtime.sim_clock import SimClock
 from hilbert_coverage_ros.runtime.sim_executor import SimExecutor, SimTimer
