@@ -31,6 +31,7 @@ from typing import Any
 from hilbert_coverage_ros.nodes.common import guarded, MIN_TIME_S, now_ns
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.bag_writer import BagWriter, STORAGE
+from hilbert_coverage_ros.runtime.node_handle import GraphNodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.runtime.qos import spec_of
 
@@ -60,7 +61,7 @@ def is_hidden(topic: str) -> bool:
 class BagRecorderNode:
     """Discovers topics on a steady timer and records each one's serialized messages."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: GraphNodeHandle) -> None:
         """Declare parameters, open the bag and start discovering topics."""
         from hilbert_coverage_ros.runtime.ros import steady_clock  # rclpy only here (a node)
         self.node = node

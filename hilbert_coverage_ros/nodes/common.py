@@ -23,6 +23,7 @@ from typing import Any
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.robots import keep_out
 from hilbert_coverage_ros.robots import safety
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
 
 NS_PER_S = 1_000_000_000
@@ -32,12 +33,12 @@ class Rejected(ValueError):
     """A message that must not reach the robot; the node logs it as a warning and drops it."""
 
 
-def now_ns(node: Any) -> int:
+def now_ns(node: NodeHandle) -> int:
     """Return the node clock's time in nanoseconds (simulated time under SimExecutor)."""
     return int(node.get_clock().now().nanoseconds)
 
 
-def steady_clock(node: Any) -> Any:
+def steady_clock(node: NodeHandle) -> Any:
     """
     Return a clock of the node's that never steps (its .now() as the node clock's).
 
@@ -79,7 +80,7 @@ def check_position(what: str, x: float, y: float) -> None:
                        f'frame origin')
 
 
-def guarded(node: Any, name: str, callback: Callable[..., None]) -> Callable[..., None]:
+def guarded(node: NodeHandle, name: str, callback: Callable[..., None]) -> Callable[..., None]:
     """
     Wrap a subscription or timer callback so that it never takes the node down.
 

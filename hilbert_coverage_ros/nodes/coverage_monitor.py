@@ -39,6 +39,7 @@ from hilbert_coverage_ros.nodes.common import (
     MIN_TIME_S, now_ns, NS_PER_S)
 from hilbert_coverage_ros.robots.keep_apart import SWARM_POSES_TOPIC
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import declare_params, param
 import numpy as np
 
@@ -86,7 +87,7 @@ def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str) -> li
 class CoverageMonitorNode:
     """Subscribes every robot's `odom`; publishes the coverage map and stats on a timer."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, load the map, subscribe each robot and start the timer."""
         self.node = node
         self.params = p = declare_params(node, CoverageMonitorParams)

@@ -37,6 +37,7 @@ from hilbert_coverage_ros.nodes.common import (
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, INT64_MAX, param
 import numpy as np
 
@@ -125,7 +126,7 @@ class KinematicSimParams:
 class KinematicSimNode:
     """Subscribes `sdk/se2_trajectory`; publishes `odom` and `ground_truth` on a timer."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, place the robot, hold its lease and start stepping."""
         self.node = node
         self.params = p = declare_params(node, KinematicSimParams)

@@ -43,6 +43,7 @@ from hilbert_coverage_ros.robots.keep_apart import (
     clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
     reserved_cells, swarm_member, SWARM_POSES_TOPIC)
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import declare_params, INT64_MAX, param
 import numpy as np
 
@@ -95,7 +96,7 @@ class PlannerParams(MapParams):
 class PlannerNode:
     """Subscribes `odom` and `/coverage/map`; publishes `waypoints` (cell centres, frame map)."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, load the map and the policy, create the topics."""
         self.node = node
         self.params = p = declare_params(node, PlannerParams)

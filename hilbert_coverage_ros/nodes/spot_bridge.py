@@ -50,6 +50,7 @@ from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
@@ -258,7 +259,7 @@ def connect_sdk(params: SpotBridgeParams, command_pub: Any, zones: list) -> Any:
 class SpotBridgeNode:
     """Subscribes `trajectory` and `odom`; commands Spot through its SDK; publishes `status`."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, take the lease, create topics and keep-alive timers."""
         self.node = node
         self.params = p = declare_params(node, SpotBridgeParams)
@@ -286,7 +287,7 @@ class SpotBridgeNode:
             self.close()
             raise
 
-    def _start(self, node: Any) -> None:
+    def _start(self, node: NodeHandle) -> None:
         """Power on, sync time, create the topics and timers (the lease is held)."""
         p = self.params
         self.sdk.power_on()

@@ -29,6 +29,7 @@ from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
     MAX_SPEED_MPS, MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, Rejected)
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
@@ -86,7 +87,7 @@ class TrajectoryParams:
 class TrajectoryNode:
     """Subscribes `waypoints`; publishes `trajectory` and `trajectory_path` (the same samples)."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, publishers and the subscription on `node`."""
         self.node = node
         self.params = declare_params(node, TrajectoryParams)
