@@ -21,7 +21,7 @@ Subscribes to every topic it discovers (or the ones listed), with the QoS its pu
 is finished (summary, metadata.yaml) on every stop the runtime handles. The one node that needs
 rclpy itself (serialized subscriptions, graph queries; runtime.ros is imported where they are
 used, so importing this module switches no message classes): it does not run on the embedded
-runtime, which has its own recorder (runtime.sim.SimBagRecorder).
+runtime, which has its own recorder (runtime.sim_bag.SimBagRecorder).
 """
 
 from dataclasses import dataclass
