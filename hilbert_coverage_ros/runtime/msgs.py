@@ -32,7 +32,6 @@ import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import get_typestore, Stores
 
-
 # The Jazzy typestore is always loaded: the bag recorder and bag readers need it in both backends.
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -248,9 +247,9 @@ def select_backend(name: str) -> None:
     """
     Switch the message classes to `name` ('ros': rosidl, 'rosbags': typestore) for the process.
 
-    Every later lookup (msg_class, make, the builders, msgs.Path and the other class names)
-    follows; messages built before keep their classes. Refused (ValueError) for 'ros' without
-    rclpy, and for a backend other than the one HILBERT_COVERAGE_MSGS forces.
+    Every later lookup (msg_class, make, runtime.conversions' builders, msgs.Path and the other
+    class names) follows; messages built before keep their classes. Refused (ValueError) for
+    'ros' without rclpy, and for a backend other than the one HILBERT_COVERAGE_MSGS forces.
     """
     global BACKEND
     if name not in BACKENDS:
@@ -264,7 +263,6 @@ def select_backend(name: str) -> None:
     if name == 'ros' and not rclpy_available():
         raise ValueError(f"backend 'ros': {_NO_RCLPY}")
     BACKEND = name
-    _class_cache.clear()
     _class_cache.clear()
     _layout_cache.clear()
     classes.__dict__.clear()
