@@ -36,7 +36,8 @@ from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.robots.sdk import RobotState, SdkSettings
 from hilbert_coverage_ros.robots.separation_hold import SeparationHold
-from hilbert_coverage_ros.runtime import msgs, qos
+from hilbert_coverage_ros.runtime import conversions, msgs, qos
+from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 import numpy as np
 
@@ -103,9 +104,9 @@ class SpotBridgeParams:
         safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
 
 
-def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason: Optional[str],
-                    zones: list, params: SpotBridgeParams,
-                    pose: Optional[msgs.Odom2D] = None) -> np.ndarray:
+def gate_trajectory(setpoints: conversions.Se2Setpoints, now_s: float,
+                    watchdog_reason: Optional[str], zones: list, params: SpotBridgeParams,
+                    pose: Optional[conversions.Odom2D] = None) -> np.ndarray:
     """
     Return the (M, 4) timed poses of a trajectory the robot may execute, else raise ValueError.
 
@@ -138,12 +139,12 @@ def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason:
 class SpotBridgeNode:
     """Subscribes `trajectory` and `odom`; commands Spot through its SDK; publishes `status`."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: NodeHandle) -> None:
         """Declare parameters, take the lease, create topics and keep-alive timers."""
         self.node = node
         self.params = p = declare_params(node, SpotBridgeParams)
         self.zones = safety.parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
-        self.pose: Optional[msgs.Odom2D] = None  # latest accepted odometry
+        self.pose: Optional[conversions.Odom2D] = None  # latest accepted odometry
         # The watchdog ages inputs on a clock that never steps: a jump of ROS time (a
         # /clock restart, an NTP step) must neither blind it nor trip it.
         self.steady = steady_clock(node)
@@ -169,7 +170,7 @@ class SpotBridgeNode:
             self.close()
             raise
 
-    def _start(self, node: Any) -> None:
+    def _start(self, node: NodeHandle) -> None:
         """Power on, sync time, create the topics and timers (the lease is held)."""
         p = self.params
         self.sdk.power_on()
@@ -201,14 +202,15 @@ class SpotBridgeNode:
     def publish_command(self, points: np.ndarray, reference_s: float, frame: str) -> None:
         """Publish timed poses (M, 4) on sdk/se2_trajectory (velocities 0: Spot's have none)."""
         zeros = np.zeros(len(points))
-        self.command_pub.publish(msgs.multi_dof_joint_trajectory(
+        self.command_pub.publish(conversions.multi_dof_joint_trajectory(
             points[:, 0], points[:, 1], points[:, 2], points[:, 3], zeros, zeros, zeros,
             reference_ns=round(reference_s * NS_PER_S), frame_id=frame))
 
     def publish_stop(self, stamp_s: float, frame: str) -> None:
         """Publish the stop command on sdk/se2_trajectory: a trajectory without points."""
+        header = conversions.header(round(stamp_s * NS_PER_S), frame)
         self.command_pub.publish(msgs.make('trajectory_msgs/msg/MultiDOFJointTrajectory',
-                                           header=msgs.header(round(stamp_s * NS_PER_S), frame)))
+                                           header=header))
 
     def now_s(self) -> float:
         """Return the node clock (ROS time: what trajectories are scheduled on) in seconds."""
@@ -223,7 +225,7 @@ class SpotBridgeNode:
         p = self.params
         now = self.now_s()
         try:
-            setpoints = msgs.se2_from_trajectory(msg)
+            setpoints = conversions.se2_from_trajectory(msg)
             poses = gate_trajectory(setpoints, now, self.watchdog.reason(self.steady_s(), now),
                                     self.zones, p, self.pose)
         except ValueError as exc:
@@ -255,7 +257,7 @@ class SpotBridgeNode:
 
     def on_swarm_poses(self, msg: Any) -> None:
         """Keep the swarm's latest poses (aged when used: a silent monitor leaves none)."""
-        points, stamps = msgs.stamped_points_from_path(msg)
+        points, stamps = conversions.stamped_points_from_path(msg)
         check_frame(SWARM_POSES_TOPIC, str(msg.header.frame_id), self.params.trajectory_frame)
         self.separation.observe_swarm(points, stamps, now_ns(self.node))
 
@@ -310,7 +312,7 @@ class SpotBridgeNode:
         last new stamp arrived, whatever ROS time does meanwhile.
         """
         p = self.params
-        state = msgs.odometry_to_pose(msg)
+        state = conversions.odometry_to_pose(msg)
         check_frame('odom', str(msg.header.frame_id), p.odom_frame)
         check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
         if self.pose is not None and state.stamp_ns <= self.pose.stamp_ns:
@@ -402,7 +404,7 @@ class SpotBridgeNode:
             {'name': 'spot_bridge/last_command', 'level': 'OK', 'message': self.last_command,
              'values': dict(self.counts)},
         ]
-        self.status_pub.publish(msgs.diagnostic_array(statuses, now_ns(self.node)))
+        self.status_pub.publish(conversions.diagnostic_array(statuses, now_ns(self.node)))
 
 
 def main() -> None:
