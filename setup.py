@@ -16,20 +16,18 @@
 
 from glob import glob
 from pathlib import Path
+import runpy
 
 from setuptools import find_packages, setup
 
 PACKAGE = 'hilbert_coverage_ros'
 HERE = Path(__file__).resolve().parent
+# The node executables come from the graph's table, read without importing the package.
+GRAPH = runpy.run_path(str(HERE / PACKAGE / 'graph.py'))
 
 # Programs registered for `ros2 run` and the shell; only programs that exist are listed.
-CONSOLE_SCRIPTS = [
-    'planner = hilbert_coverage_ros.nodes.planner:main',
-    'trajectory = hilbert_coverage_ros.nodes.trajectory:main',
-    'spot_bridge = hilbert_coverage_ros.nodes.spot_bridge:main',
-    'kinematic_sim = hilbert_coverage_ros.nodes.kinematic_sim:main',
-    'coverage_monitor = hilbert_coverage_ros.nodes.coverage_monitor:main',
-    'bag_recorder = hilbert_coverage_ros.nodes.bag_recorder:main',
+CONSOLE_SCRIPTS = [f'{executable} = {spec.module}:main'
+                   for executable, spec in GRAPH['NODES'].items()] + [
     'swarm = hilbert_coverage_ros.orchestrator:main',
     'fidelity = hilbert_coverage_ros.fidelity:main',
     'spot_experiment = hilbert_coverage_ros.spot_experiment:main',

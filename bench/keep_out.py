@@ -30,10 +30,12 @@ import json
 from pathlib import Path
 import tempfile
 
-from hilbert_coverage_ros import fidelity, orchestrator
+from hilbert_coverage_ros import fidelity
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.swarm import sim_run
+from hilbert_coverage_ros.swarm.config import default_params_file, SwarmConfig
 import numpy as np
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
@@ -67,18 +69,17 @@ def rectangle_distance(xy: np.ndarray, zone: str) -> float:
 
 def run(name: str, zone: str, max_sim_time_s: float, out: Path) -> dict:
     """Run the swarm one way; return its figures."""
-    params = orchestrator.default_params_file()
+    params = default_params_file()
     bag = out / name
     if name == 'before':
         guards = {'keep_out_zones': zone}
-        cfg = orchestrator.SwarmConfig(
+        cfg = SwarmConfig(
             robots=4, params_file=params, max_sim_time_s=max_sim_time_s, bag=bag,
             extra={'/**/spot_bridge': guards, '/**/kinematic_sim': guards})
     else:
-        cfg = orchestrator.SwarmConfig(robots=4, params_file=params,
-                                       max_sim_time_s=max_sim_time_s, bag=bag,
-                                       keep_out_zones=zone)
-    result, observer = orchestrator.run_sim(cfg)
+        cfg = SwarmConfig(robots=4, params_file=params, max_sim_time_s=max_sim_time_s,
+                          bag=bag, keep_out_zones=zone)
+    result, observer = sim_run.run_sim(cfg)
     margin = load_ros2_params_yaml(params, '/robot_0/spot_bridge')['keep_out_margin_m']
     zones = safety.parse_keep_out_zones(zone, margin)
     truth = fidelity.robot_positions(str(bag))
@@ -100,7 +101,7 @@ def main() -> None:
     parser.add_argument('--zone', default=CENTRE_ZONE)
     parser.add_argument('--max-sim-time', type=float, default=600.0)
     args = parser.parse_args()
-    orchestrator.single_threaded_inference()
+    sim_run.prepare()
     with tempfile.TemporaryDirectory(prefix='keep_out_') as tmp:
         rows = [run(name, args.zone, args.max_sim_time, Path(tmp)) for name in ('before', 'after')]
     print(f'{"run":7} {"covered":>7} {"ratio":>6} {"cells":>5} {"cov. time s":>11} '

@@ -36,9 +36,9 @@ import tempfile
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hilbert_coverage_ros.fidelity import ground_truth_tracks  # noqa: E402
-from hilbert_coverage_ros.orchestrator import (  # noqa: E402
-    default_params_file, run_sim, single_threaded_inference, SwarmConfig)
 from hilbert_coverage_ros.robots.keep_apart import min_pairwise_distance  # noqa: E402
+from hilbert_coverage_ros.swarm import sim_run  # noqa: E402
+from hilbert_coverage_ros.swarm.config import default_params_file, SwarmConfig  # noqa: E402
 import numpy as np  # noqa: E402
 
 THRESHOLDS_M = (1.0, 1.2, 1.5)
@@ -61,7 +61,7 @@ def run(label: str, tmp: Path, keep_apart: bool, **kwargs) -> dict:
     """Run one swarm with a bag; return its row."""
     config = SwarmConfig(params_file=default_params_file(), bag=tmp / label,
                          extra={} if keep_apart else OFF, **kwargs)
-    result, _ = run_sim(config)
+    result, _ = sim_run.run_sim(config)
     tracks = list(ground_truth_tracks(str(tmp / label)).values())
     distance, when, pair = min_pairwise_distance(tracks)
     row = {'case': label, 'robots': result.robots, 'keep_apart': keep_apart,
@@ -83,7 +83,7 @@ def main() -> None:
                         help='planner keep_apart and bridge min_separation_m off')
     parser.add_argument('--max-sim-time', type=float, default=1800.0, help='s per run')
     args = parser.parse_args()
-    single_threaded_inference()
+    sim_run.prepare()
     keep = not args.no_keep_apart
     with tempfile.TemporaryDirectory(prefix='bench_separation_') as tmpdir:
         tmp = Path(tmpdir)

@@ -33,8 +33,8 @@ import time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hilbert_coverage_ros.orchestrator import (  # noqa: E402
-    default_params_file, run_sim, single_threaded_inference, SwarmConfig)
+from hilbert_coverage_ros.swarm import sim_run  # noqa: E402
+from hilbert_coverage_ros.swarm.config import default_params_file, SwarmConfig  # noqa: E402
 
 
 def run(label: str, tmp: Path, record: bool, **kwargs) -> dict:
@@ -42,7 +42,7 @@ def run(label: str, tmp: Path, record: bool, **kwargs) -> dict:
     config = SwarmConfig(params_file=default_params_file(),
                          bag=tmp / label if record else None, **kwargs)
     cpu_start = time.process_time()
-    result, _ = run_sim(config)
+    result, _ = sim_run.run_sim(config)
     cpu = time.process_time() - cpu_start
     row = {'case': label, 'robots': result.robots, 'covered': result.covered,
            'coverage_ratio': result.coverage_ratio, 'redundancy': result.redundancy,
@@ -60,7 +60,7 @@ def main() -> None:
     parser.add_argument('--quick', action='store_true', help='only the 4-robot case, with bag')
     parser.add_argument('--max-sim-time', type=float, default=3600.0, help='s per run')
     args = parser.parse_args()
-    single_threaded_inference()
+    sim_run.prepare()
     with tempfile.TemporaryDirectory(prefix='bench_swarm_') as tmpdir:
         tmp = Path(tmpdir)
         rows = [run('4_robots_default_map', tmp, True, robots=4,

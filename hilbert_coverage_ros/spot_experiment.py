@@ -31,13 +31,17 @@ from pathlib import Path
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros import fidelity, orchestrator
+from hilbert_coverage_ros import fidelity
 from hilbert_coverage_ros.cli import OneLineErrorParser
+from hilbert_coverage_ros.graph import robot_namespace
 from hilbert_coverage_ros.nodes.common import MapParams
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
 from hilbert_coverage_ros.planners.planning import BASELINE_PREFIX
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.swarm.config import (
+    default_params_file, overrides_for, run_sections, SwarmConfig)
+from hilbert_coverage_ros.swarm.sim_run import run_sim
 import numpy as np
 
 # Methods of the paper's Spot section: label -> planner `policy` parameter.
@@ -52,7 +56,7 @@ METHODS = {
 }
 METRICS = ('coverage_time_s', 'redundancy', 'revisits_per_cell', 'mean_lateral_deviation_m',
            'ground_truth_mean_lateral_deviation_m')
-ROBOT = orchestrator.robot_namespace(0)
+ROBOT = robot_namespace(0)
 
 
 def node_settings(params_file: Path, node: str, params_class: Any) -> Any:
@@ -82,8 +86,7 @@ class SpotTrial:
     and the orchestrator places the one robot on the first cell of the Hilbert order.
     """
 
-    params_file: Path = field(
-        default_factory=lambda: orchestrator.default_params_file('spot_5x5.yaml'))
+    params_file: Path = field(default_factory=lambda: default_params_file('spot_5x5.yaml'))
     runs: int = 5  # runs per method
     max_sim_time_s: float = 600.0  # s, a run stops here if not covered
 
@@ -91,9 +94,9 @@ class SpotTrial:
         """Return the simulator seed the file gives robot 0 (run k uses it + k)."""
         return int(node_settings(self.params_file, 'kinematic_sim', KinematicSimParams).seed)
 
-    def config(self, policy: str, run: int, bag: Optional[Path]) -> orchestrator.SwarmConfig:
+    def config(self, policy: str, run: int, bag: Optional[Path]) -> SwarmConfig:
         """Return the orchestrator configuration of one run."""
-        return orchestrator.SwarmConfig(
+        return SwarmConfig(
             robots=1, params_file=self.params_file, max_sim_time_s=self.max_sim_time_s, bag=bag,
             policy=policy,
             extra={'/**/kinematic_sim': {'seed': self.base_seed() + run}})
@@ -103,8 +106,8 @@ class SpotTrial:
         grid = node_settings(self.params_file, 'planner', MapParams)
         traj = node_settings(self.params_file, 'trajectory', TrajectoryParams)
         sim = node_settings(self.params_file, 'kinematic_sim', KinematicSimParams)
-        start = orchestrator.overrides_for(
-            orchestrator.run_sections(self.config(METHODS['H-PPO'], 0, None)),
+        start = overrides_for(
+            run_sections(self.config(METHODS['H-PPO'], 0, None)),
             f'{ROBOT}/kinematic_sim')
         turns = (f'turns in place in {traj.heading_step_deg:g}-degree rest-to-rest steps'
                  if traj.heading_step_deg else 'continuous turns in place')
@@ -198,7 +201,7 @@ def run_trial(trial: SpotTrial, methods: dict, out_dir: Path) -> dict:
             digest = policy_digest(policy)
             for run in range(trial.runs):
                 bag = out_dir / policy.replace(':', '_') / f'run_{run}'
-                result, _ = orchestrator.run_sim(trial.config(policy, run, bag))
+                result, _ = run_sim(trial.config(policy, run, bag))
                 row = score_run(bag)
                 row.update({'run': run, 'wall_time_s': result.wall_time_s,
                             'sim_time_s': result.sim_time_s, 'bag': str(bag)})

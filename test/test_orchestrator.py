@@ -14,6 +14,7 @@
 
 """Tests for the orchestrator: overlay parameters, the sim run, the ros process plan, shutdown."""
 
+import importlib.util
 import json
 import os
 from pathlib import Path
@@ -22,14 +23,19 @@ import subprocess
 import sys
 import time
 
-from hilbert_coverage_ros import orchestrator
+from hilbert_coverage_ros import graph, orchestrator
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
-from hilbert_coverage_ros.orchestrator import (
-    overlay_sections, overrides_for, process_plan, run_sim, SwarmConfig)
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import launch, msgs
 from hilbert_coverage_ros.runtime.launch import Child, ProcessSpec, stop_children, stop_in_waves
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
+from hilbert_coverage_ros.runtime.sim import SimExecutor
+from hilbert_coverage_ros.swarm import config as swarm_config, sim_run
+from hilbert_coverage_ros.swarm.config import overlay_sections, overrides_for, SwarmConfig
+from hilbert_coverage_ros.swarm.observer import format_summary, JSON_KEYS
+from hilbert_coverage_ros.swarm.plot import write_plot
+from hilbert_coverage_ros.swarm.ros_run import process_plan
+from hilbert_coverage_ros.swarm.sim_run import run_sim
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
@@ -123,7 +129,7 @@ def test_overlay_sets_map_robots_and_policy_on_the_right_nodes(tmp_path):
                        'policy': 'baseline:frontier'}
     assert overrides_for(sections, '/coverage_monitor')['robots'] == 2
     assert 'policy' not in overrides_for(sections, '/robot_1/trajectory')
-    written = orchestrator.write_overlay(sections, tmp_path / 'overlay.yaml')
+    written = swarm_config.write_overlay(sections, tmp_path / 'overlay.yaml')
     assert load_ros2_params_yaml(written, '/robot_1/planner') == planner
     assert overlay_sections(config(tmp_path)) == {'/coverage_monitor': {'robots': 2}}
 
@@ -150,13 +156,13 @@ def test_keep_out_reaches_every_planner_bridge_simulator_and_the_monitor(tmp_pat
 def test_no_robot_starts_in_a_keep_out_zone(tmp_path):
     plain = config(tmp_path, robots=3, grid_width=4, grid_height=4, density=0.0,
                    cell_size_m=2.0)
-    assert overrides_for(orchestrator.run_sections(plain), '/robot_0/kinematic_sim')[
+    assert overrides_for(swarm_config.run_sections(plain), '/robot_0/kinematic_sim')[
         'start_x_m'] == 1.0  # cell (0, 0) starts the Hilbert order
     cfg = config(tmp_path, robots=3, grid_width=4, grid_height=4, density=0.0, cell_size_m=2.0,
                  keep_out_zones='0 0 2 2; 3 5 5 7')  # cell (0, 0), and part of 4 cells
-    sections = orchestrator.run_sections(cfg)
+    sections = swarm_config.run_sections(cfg)
     zones = safety.parse_keep_out_zones(cfg.keep_out_zones, 0.3)
-    coverable = orchestrator.swarm_map(cfg, sections).free_mask
+    coverable = swarm_config.swarm_map(cfg, sections).free_mask
     assert coverable.sum() == 16 - 5
     for i in range(3):
         start = overrides_for(sections, f'/robot_{i}/kinematic_sim')
@@ -191,7 +197,7 @@ def test_sim_run_stops_when_covered_and_records_every_topic(tmp_path):
     # Samples from 0.02 s to 2.98 s: the monitor's 3 s stats (created first) end the run.
     assert result.rows[0]['path_length_m'] == pytest.approx((2.98 - 0.02) * SPEED_MPS)
     assert result.real_time_factor > 1.0
-    assert set(result.summary()) == set(orchestrator.JSON_KEYS)
+    assert set(result.summary()) == set(JSON_KEYS)
     with Reader(tmp_path / 'bag') as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
     assert topics == {'/robot_0/odom': 'nav_msgs/msg/Odometry',
@@ -200,7 +206,7 @@ def test_sim_run_stops_when_covered_and_records_every_topic(tmp_path):
                       '/robot_1/ground_truth': 'nav_msgs/msg/Odometry',
                       '/coverage/stats': 'diagnostic_msgs/msg/DiagnosticArray',
                       '/coverage/map': 'nav_msgs/msg/OccupancyGrid'}
-    orchestrator.write_plot(observer, tmp_path / 'paths.png')
+    write_plot(observer, tmp_path / 'paths.png')
     assert (tmp_path / 'paths.png').read_bytes()[:4] == b'\x89PNG'
 
 
@@ -228,7 +234,7 @@ def test_each_robot_simulator_gets_its_own_seed(tmp_path):
     params = tmp_path / 'seeded.yaml'
     params.write_text('/**/kinematic_sim:\n  ros__parameters:\n    seed: 7\n', encoding='utf-8')
     cfg = config(tmp_path, robots=3, params_file=params, grid_width=4, density=0.0)
-    sections = orchestrator.run_sections(cfg)
+    sections = swarm_config.run_sections(cfg)
     seeds = [overrides_for(sections, f'/robot_{i}/kinematic_sim')['seed'] for i in range(3)]
     assert seeds == [7, 8, 9]
     cfg.extra = {'/**/kinematic_sim': {'seed': 20}}
@@ -241,7 +247,7 @@ def test_each_robot_simulator_gets_its_own_seed(tmp_path):
             return instance
         return make
 
-    orchestrator.build_sim_swarm(cfg, orchestrator.SimExecutor(), node_class)
+    sim_run.build_sim_swarm(cfg, SimExecutor(), node_class)
     assert [built[f'/robot_{i}/kinematic_sim'].params.seed for i in range(3)] == [20, 21, 22]
 
 
@@ -249,7 +255,7 @@ def test_sim_run_stops_at_the_time_limit_when_not_covered(tmp_path):
     result, _ = run_sim(config(tmp_path, bag=None, max_sim_time_s=2.0),
                         node_class=FAKES.__getitem__)
     assert not result.covered and result.sim_time_s == pytest.approx(2.0)
-    assert 'NOT fully covered' in orchestrator.format_summary(result)
+    assert 'NOT fully covered' in format_summary(result)
 
 
 def test_process_plan_runs_every_node_in_its_namespace_with_the_params(tmp_path, monkeypatch):
@@ -283,7 +289,7 @@ def test_without_ros2cli_each_node_runs_its_installed_executable_and_our_recorde
     (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / launch.PACKAGE).touch()
     scripts = prefix / 'lib' / launch.PACKAGE
     scripts.mkdir(parents=True)
-    for exe in launch.NODE_MODULES:
+    for exe in graph.NODES:
         (scripts / exe).touch()
     site = prefix / 'lib' / f'python{sys.version_info.major}.{sys.version_info.minor}'
     (site / 'site-packages').mkdir(parents=True)
@@ -366,7 +372,7 @@ def test_stop_in_waves_stops_commanders_first_and_the_recorder_last():
 
 def test_cli_writes_json_with_the_design_keys_and_refuses_bad_input(tmp_path, monkeypatch,
                                                                     capsys):
-    monkeypatch.setattr(orchestrator, 'load_node_class', FAKES.__getitem__)
+    monkeypatch.setattr(sim_run, 'load_node_class', FAKES.__getitem__)
     cfg = config(tmp_path)
     out = tmp_path / 'summary.json'
     code = orchestrator.main(['--runtime', 'sim', '--params', str(cfg.params_file), '--robots',
@@ -374,7 +380,7 @@ def test_cli_writes_json_with_the_design_keys_and_refuses_bad_input(tmp_path, mo
                               '--plot', str(tmp_path / 'p.png')])
     assert code == 0
     summary = json.loads(out.read_text(encoding='utf-8'))
-    assert tuple(summary) == orchestrator.JSON_KEYS
+    assert tuple(summary) == JSON_KEYS
     assert summary['robots'] == 1 and summary['bag'] == str(tmp_path / 'b')
     assert 'real-time factor' in capsys.readouterr().out
     code = orchestrator.main(['--runtime', 'sim', '--params', str(tmp_path / 'missing.yaml')])
@@ -398,7 +404,7 @@ GRAPH_TOPICS = {
 
 
 def test_two_real_robots_cover_a_4x4_map_and_the_bag_holds_the_whole_graph(tmp_path):
-    cfg = SwarmConfig(robots=2, params_file=orchestrator.default_params_file(),
+    cfg = SwarmConfig(robots=2, params_file=swarm_config.default_params_file(),
                       max_sim_time_s=300.0, bag=tmp_path / 'bag', grid_width=4, grid_height=4,
                       density=0.0, cell_size_m=1.0, policy='baseline:hilbert_sweep')
     result, _ = run_sim(cfg)
@@ -423,7 +429,7 @@ def test_four_robots_cover_every_cell_outside_a_keep_out_zone_and_never_enter_it
     from hilbert_coverage_ros import fidelity
     from hilbert_coverage_ros.nodes.common import map_from_params, MapParams
 
-    params = orchestrator.default_params_file()
+    params = swarm_config.default_params_file()
     cfg = SwarmConfig(robots=4, params_file=params, max_sim_time_s=600.0, bag=tmp_path / 'bag',
                       keep_out_zones=CENTRE_ZONE)
     result, _ = run_sim(cfg)
@@ -470,11 +476,11 @@ def test_robot_count_defaults_to_the_params_file_then_the_monitor_dataclass(tmp_
 def test_start_cells_follow_the_hilbert_order_and_are_distinct():
     free = np.ones((4, 4), dtype=bool)
     free[0, 1] = False
-    cells = orchestrator.start_cells(free, 3)
+    cells = swarm_config.start_cells(free, 3)
     order = HilbertIndexer(free).cells
     assert cells.tolist() == order[[0, 5, 10]].tolist()
     with pytest.raises(ValueError, match='only 15 free cells'):
-        orchestrator.start_cells(free, 16)
+        swarm_config.start_cells(free, 16)
 
 
 class SignalAt:
@@ -497,7 +503,7 @@ class SignalAt:
 def test_a_stop_signal_ends_the_sim_run_in_one_line_with_the_bag_finished(
         tmp_path, monkeypatch, capsys, signals, code):
     stopper = type('Stopper', (SignalAt,), {'signals': signals})
-    monkeypatch.setattr(orchestrator, 'load_node_class', {**FAKES, 'trajectory': stopper}.get)
+    monkeypatch.setattr(sim_run, 'load_node_class', {**FAKES, 'trajectory': stopper}.get)
     cfg = config(tmp_path)
     out = tmp_path / 'summary.json'
     assert orchestrator.main(['--runtime', 'sim', '--params', str(cfg.params_file), '--robots',
@@ -520,7 +526,7 @@ def test_a_failing_node_leaves_a_finished_bag(tmp_path, monkeypatch):
         publisher = node.create_publisher(msgs.Path, 'loop', 10)
         node.create_subscription(msgs.Path, 'loop', publisher.publish, 10)
         node.create_timer(0.5, lambda: publisher.publish(msgs.path_from_points([[0.0, 0.0]])))
-    monkeypatch.setattr(orchestrator, 'load_node_class', {**FAKES, 'trajectory': storm}.get)
+    monkeypatch.setattr(sim_run, 'load_node_class', {**FAKES, 'trajectory': storm}.get)
     with pytest.raises(RuntimeError, match='message storm'):
         run_sim(config(tmp_path, robots=1))
     with Reader(tmp_path / 'bag') as reader:
@@ -566,12 +572,12 @@ def test_a_misspelled_parameter_is_named_with_its_node_and_nothing_starts(
 
 def test_the_shipped_params_files_name_only_parameters_their_nodes_declare():
     for path in sorted((Path(orchestrator.__file__).parents[1] / 'params').glob('*.yaml')):
-        orchestrator.check_params_file(path, robots=16)
+        swarm_config.check_params_file(path, robots=16)
 
 
 def test_the_ros_runtime_without_rclpy_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
-    real_find_spec = orchestrator.importlib.util.find_spec
-    monkeypatch.setattr(orchestrator.importlib.util, 'find_spec',
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, 'find_spec',
                         lambda name, *a: None if name == 'rclpy' else real_find_spec(name, *a))
     assert orchestrator.main(['--runtime', 'ros', '--no-bag', '--no-plot']) == 2
     assert capsys.readouterr().err == (
@@ -588,7 +594,7 @@ def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
     off = {'/**/planner': {'keep_apart': False}, '/**/spot_bridge': {'min_separation_m': 0.0}}
     distances = []
     for name, extra in (('off', off), ('on', {})):
-        cfg = SwarmConfig(robots=2, params_file=orchestrator.default_params_file(),
+        cfg = SwarmConfig(robots=2, params_file=swarm_config.default_params_file(),
                           max_sim_time_s=300.0, bag=tmp_path / name, grid_width=4,
                           grid_height=4, density=0.0, policy='baseline:frontier', extra=extra)
         result, _ = run_sim(cfg)

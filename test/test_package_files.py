@@ -19,7 +19,8 @@ from pathlib import Path
 import shutil
 import sys
 
-from hilbert_coverage_ros import orchestrator, package_files, policy
+from hilbert_coverage_ros import package_files, policy
+from hilbert_coverage_ros.swarm.config import default_params_file
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,8 +51,8 @@ def test_without_ament_prefix_path_the_source_tree_and_pip_share_are_searched(mo
     assert package_files.share_dirs() == [ROOT, PIP_SHARE]
     assert policy.policy_dirs() == [ROOT / 'policies', PIP_SHARE / 'policies']
     assert policy.resolve_policy('hppo_dir') == ROOT / 'policies' / 'hppo_dir'
-    assert orchestrator.default_params_file() == ROOT / 'params' / 'swarm.yaml'
-    assert orchestrator.default_params_file('absent.yaml') == ROOT / 'params' / 'absent.yaml'
+    assert default_params_file() == ROOT / 'params' / 'swarm.yaml'
+    assert default_params_file('absent.yaml') == ROOT / 'params' / 'absent.yaml'
     with pytest.raises(FileNotFoundError) as error:
         policy.resolve_policy('no-such-policy')
     assert str(ROOT / 'policies') in str(error.value)
@@ -68,10 +69,10 @@ def test_an_ament_index_that_holds_the_package_is_searched_after_the_source_tree
     assert policy.resolve_policy('installed_only') == share / 'policies' / 'installed_only'
     loaded = policy.load_policy('installed_only')
     assert loaded.metadata == policy.load_policy('hppo').metadata
-    assert orchestrator.default_params_file('only_installed.yaml') == (
+    assert default_params_file('only_installed.yaml') == (
         share / 'params' / 'only_installed.yaml')
     # The checkout's own files win over an installed copy of the same name.
-    assert orchestrator.default_params_file() == ROOT / 'params' / 'swarm.yaml'
+    assert default_params_file() == ROOT / 'params' / 'swarm.yaml'
     assert policy.resolve_policy('hppo') == ROOT / 'policies' / 'hppo'
 
 

@@ -17,26 +17,20 @@
 import dataclasses
 from pathlib import Path
 
+from hilbert_coverage_ros import graph
+from hilbert_coverage_ros.graph import robot_namespace
 from hilbert_coverage_ros.nodes.common import MapParams
-from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorNode, CoverageMonitorParams
-from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimNode, KinematicSimParams
-from hilbert_coverage_ros.nodes.planner import PlannerNode, PlannerParams
-from hilbert_coverage_ros.nodes.spot_bridge import SpotBridgeNode, SpotBridgeParams
-from hilbert_coverage_ros.nodes.trajectory import TrajectoryNode, TrajectoryParams
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml, params_file_mismatches
 from hilbert_coverage_ros.runtime.sim import SimExecutor, SimNode
 import pytest
 
 PARAMS = Path(__file__).resolve().parent.parent / 'params'
 FILES = ('swarm.yaml', 'spot_5x5.yaml')
-# (node fully qualified name, parameters dataclass, node class)
-NODES = (
-    ('/robot_0/planner', PlannerParams, PlannerNode),
-    ('/robot_0/trajectory', TrajectoryParams, TrajectoryNode),
-    ('/robot_0/spot_bridge', SpotBridgeParams, SpotBridgeNode),
-    ('/robot_0/kinematic_sim', KinematicSimParams, KinematicSimNode),
-    ('/coverage_monitor', CoverageMonitorParams, CoverageMonitorNode),
-)
+# (node fully qualified name, parameters dataclass, node class) of every node of the graph
+NODES = tuple(
+    (f'{robot_namespace(0)}/{exe}' if exe in graph.ROBOT_EXECUTABLES else f'/{exe}',
+     graph.NODES[exe].params_class(), graph.NODES[exe].node_class())
+    for exe in graph.SWARM_EXECUTABLES + graph.ROBOT_EXECUTABLES)
 
 
 @pytest.mark.parametrize('name', FILES)
@@ -47,7 +41,7 @@ def test_file_keys_are_exactly_the_dataclass_fields(name, fqn, params_class):
 
 @pytest.mark.parametrize('name', FILES)
 def test_a_robot_in_any_namespace_gets_the_same_parameters(name):
-    for node in ('planner', 'trajectory', 'spot_bridge', 'kinematic_sim'):
+    for node in graph.ROBOT_EXECUTABLES:
         first = load_ros2_params_yaml(PARAMS / name, f'/robot_0/{node}')
         assert first and first == load_ros2_params_yaml(PARAMS / name, f'/robot_11/{node}')
 

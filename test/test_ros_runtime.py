@@ -26,7 +26,7 @@ from pathlib import Path
 import signal
 import subprocess
 
-from hilbert_coverage_ros.orchestrator import graph_topics
+from hilbert_coverage_ros import graph
 import pytest
 from ros_processes import (
     domain_environment, kill_leftovers, probe_node, processes_in_domain, python_module,
@@ -99,7 +99,7 @@ def test_one_robot_covers_a_small_map_over_dds_and_the_bag_scores_the_same(domai
     assert summary['sim_time_s'] > summary['coverage_time_s'] > 0.0
     with Reader(tmp_path / 'bag') as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert set(graph_topics(1)) <= set(counts)
+    assert set(graph.topic_names(1)) <= set(counts)
     assert counts['/robot_0/odom'] > 40 * summary['coverage_time_s']  # 50 Hz odometry
     report = subprocess.run(
         python_module('hilbert_coverage_ros.fidelity') + [str(tmp_path / 'bag'), '--json'],

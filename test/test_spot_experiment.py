@@ -16,7 +16,8 @@
 
 import json
 
-from hilbert_coverage_ros import orchestrator, spot_experiment
+from hilbert_coverage_ros import spot_experiment
+from hilbert_coverage_ros.swarm import config as swarm_config
 import pytest
 
 
@@ -53,7 +54,7 @@ def test_markdown_table_rows():
 
 def test_the_trial_runs_the_params_file_scenario_and_only_sets_policy_and_seed(tmp_path):
     """Settings come from --params; run k seeds the simulator with the file's seed + k."""
-    spot = orchestrator.default_params_file('spot_5x5.yaml').read_text(encoding='utf-8')
+    spot = swarm_config.default_params_file('spot_5x5.yaml').read_text(encoding='utf-8')
     assert 'heading_step_deg: 30.0' in spot and 'seed: 0\n' in spot
     params = tmp_path / 'spot.yaml'
     params.write_text(spot.replace('heading_step_deg: 30.0', 'heading_step_deg: 15.0')
@@ -62,8 +63,8 @@ def test_the_trial_runs_the_params_file_scenario_and_only_sets_policy_and_seed(t
     cfg = trial.config('ppo', 1, None)
     assert (cfg.params_file, cfg.robots, cfg.policy) == (params, 1, 'ppo')
     assert cfg.extra == {'/**/kinematic_sim': {'seed': 41}}
-    sections = orchestrator.run_sections(cfg)
-    assert 'v_max_mps' not in orchestrator.overrides_for(sections, '/robot_0/trajectory')
+    sections = swarm_config.run_sections(cfg)
+    assert 'v_max_mps' not in swarm_config.overrides_for(sections, '/robot_0/trajectory')
     text = trial.description()
     assert '15-degree rest-to-rest steps' in text and 'seeds 40..42' in text
     assert '5 x 5 grid of 2 m cells' in text and 'from (1, 1) m' in text

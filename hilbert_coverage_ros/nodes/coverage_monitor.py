@@ -19,7 +19,7 @@ The map is a nav_msgs/OccupancyGrid in frame `map`: 100 obstacle, 0 free and not
 50 visited (coverage_tracking). Odometry poses are read as map-frame positions: the simulated
 robots' `odom` frames coincide with `map` (REP 105 with an identity map -> odom transform).
 
-It also publishes `/swarm/poses` (keep_apart.SWARM_POSES_TOPIC), every robot's latest pose at
+It also publishes `/swarm/poses` (graph.SWARM_POSES_TOPIC), every robot's latest pose at
 `poses_period_s`, for the planners and bridges that keep the robots apart. One compact message
 at a few hertz rather than every robot subscribing to every other robot's 50 Hz odometry: with
 N robots that is N^2 high-rate subscriptions (under `--runtime ros` on a small machine each
@@ -34,16 +34,13 @@ from typing import Any
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import CoverageStats, CoverageTracker
+from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
     MIN_TIME_S, now_ns, NS_PER_S)
-from hilbert_coverage_ros.robots.keep_apart import SWARM_POSES_TOPIC
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, param
 import numpy as np
-
-MAP_TOPIC = '/coverage/map'
-STATS_TOPIC = '/coverage/stats'
 
 
 @dataclass
@@ -97,8 +94,8 @@ class CoverageMonitorNode:
         self.stats_pub = node.create_publisher(msgs.DiagnosticArray, STATS_TOPIC, qos.STREAM)
         for robot, name in enumerate(self.robot_names):
             node.create_subscription(
-                msgs.Odometry, f'/{name}/odom',
-                guarded(node, f'/{name}/odom', self._odom_callback(robot)), qos.SENSOR)
+                msgs.Odometry, f'/{name}/{ODOM_TOPIC}',
+                guarded(node, f'/{name}/{ODOM_TOPIC}', self._odom_callback(robot)), qos.SENSOR)
         node.create_timer(p.publish_period_s, guarded(node, 'publish', self.publish))
         # Latest (x, y, theta, stamp_ns) per robot; stamp 0 until its first odometry.
         self.poses = [(0.0, 0.0, 0.0, 0)] * p.robots
@@ -115,10 +112,10 @@ class CoverageMonitorNode:
         """Record the cell robot `robot` is in."""
         p = self.params
         state = msgs.odometry_to_pose(msg)
-        check_frame(f'/{self.robot_names[robot]}/odom', str(msg.header.frame_id), p.odom_frame)
-        check_fresh(f'/{self.robot_names[robot]}/odom', state.stamp_ns, now_ns(self.node),
-                    p.max_odom_age_s)
-        check_position(f'/{self.robot_names[robot]}/odom', state.x, state.y)
+        topic = f'/{self.robot_names[robot]}/{ODOM_TOPIC}'
+        check_frame(topic, str(msg.header.frame_id), p.odom_frame)
+        check_fresh(topic, state.stamp_ns, now_ns(self.node), p.max_odom_age_s)
+        check_position(topic, state.x, state.y)
         cell = grid.point_to_cell(np.array([[state.x, state.y]]), self.map.resolution,
                                   self.map.origin)[0]
         self.tracker.observe(robot, cell, state.stamp_ns / NS_PER_S)

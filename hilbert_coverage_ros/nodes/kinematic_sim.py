@@ -31,6 +31,7 @@ import math
 import sys
 from typing import Any, Optional
 
+from hilbert_coverage_ros.graph import GROUND_TRUTH_TOPIC, ODOM_TOPIC, SE2_TRAJECTORY_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2, MAX_MAP_COORDINATE_M,
     MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
@@ -133,10 +134,10 @@ class KinematicSimNode:
                                   start_pose=(p.start_x_m, p.start_y_m, p.start_theta_rad))
         # The robot side of the stub SDK: the bridge's commands arrive here already leased.
         self.spot.acquire_lease()
-        self.odom_pub = node.create_publisher(msgs.Odometry, 'odom', qos.STREAM)
-        self.truth_pub = node.create_publisher(msgs.Odometry, 'ground_truth', qos.STREAM)
-        node.create_subscription(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
-                                 guarded(node, 'sdk/se2_trajectory', self.on_trajectory),
+        self.odom_pub = node.create_publisher(msgs.Odometry, ODOM_TOPIC, qos.STREAM)
+        self.truth_pub = node.create_publisher(msgs.Odometry, GROUND_TRUTH_TOPIC, qos.STREAM)
+        node.create_subscription(msgs.MultiDOFJointTrajectory, SE2_TRAJECTORY_TOPIC,
+                                 guarded(node, SE2_TRAJECTORY_TOPIC, self.on_trajectory),
                                  qos.PLAN)
         node.create_timer(1.0 / p.rate_hz, guarded(node, 'step', self.step))
         self.steps = 0  # states published

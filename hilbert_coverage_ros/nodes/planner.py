@@ -35,19 +35,17 @@ from typing import Any, Optional
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.core.hilbert import HilbertIndexer
+from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, SWARM_POSES_TOPIC, WAYPOINTS_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.planners.planning import CoveragePlanner, locate, make_actor
 from hilbert_coverage_ros.robots.keep_apart import (
     clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
-    reserved_cells, swarm_member, SWARM_POSES_TOPIC)
+    reserved_cells, swarm_member)
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import declare_params, INT64_MAX, param
 import numpy as np
-
-COVERAGE_TOPIC = '/coverage/map'
-
 
 # Moves per plan at most: 10 000 cells of 2 m take Spot (0.8 m/s) about 7 hours to drive.
 MAX_PLAN_CELLS = 10_000
@@ -104,12 +102,12 @@ class PlannerNode:
         self.planner = CoveragePlanner(
             self.map.free_mask, make_actor(p.policy, self.map, indexer, p.policy_seed),
             horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s)
-        self.waypoints_pub = node.create_publisher(msgs.Path, 'waypoints', qos.PLAN)
-        node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
-                                 qos.SENSOR)
+        self.waypoints_pub = node.create_publisher(msgs.Path, WAYPOINTS_TOPIC, qos.PLAN)
+        node.create_subscription(msgs.Odometry, ODOM_TOPIC,
+                                 guarded(node, ODOM_TOPIC, self.on_odom), qos.SENSOR)
         if p.use_shared_coverage:
-            node.create_subscription(msgs.OccupancyGrid, COVERAGE_TOPIC,
-                                     guarded(node, COVERAGE_TOPIC, self.on_coverage), qos.LATCHED)
+            node.create_subscription(msgs.OccupancyGrid, MAP_TOPIC,
+                                     guarded(node, MAP_TOPIC, self.on_coverage), qos.LATCHED)
         self.announced_complete = False
         self.position = np.zeros(2)  # m, latest odometry
         self.stopped = False
@@ -133,9 +131,9 @@ class PlannerNode:
         p = self.params
         state = msgs.odometry_to_pose(msg)
         now = now_ns(self.node)
-        check_frame('odom', str(msg.header.frame_id), p.odom_frame)
-        check_fresh('odom', state.stamp_ns, now, p.max_odom_age_s)
-        check_position('odom', state.x, state.y)
+        check_frame(ODOM_TOPIC, str(msg.header.frame_id), p.odom_frame)
+        check_fresh(ODOM_TOPIC, state.stamp_ns, now, p.max_odom_age_s)
+        check_position(ODOM_TOPIC, state.x, state.y)
         cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
                                self.map, p.settle_radius_m, p.stop_speed_mps)
         self.planner.observe_cell(cell, settled)
@@ -153,7 +151,7 @@ class PlannerNode:
                 continue
             if index not in self.neighbour_plans:
                 self.neighbour_plans[index] = np.zeros((0, 2), dtype=np.int64)
-                topic = f'{prefix}{index}/waypoints'
+                topic = f'{prefix}{index}/{WAYPOINTS_TOPIC}'
                 self.node.create_subscription(msgs.Path, topic, guarded(
                     self.node, topic, self._plan_callback(index)), qos.PLAN)
             check_position(SWARM_POSES_TOPIC, *point)
@@ -198,12 +196,12 @@ class PlannerNode:
     def on_coverage(self, msg: Any) -> None:
         """Merge the swarm's coverage map into the grid model."""
         grid_arrays = msgs.grid_from_occupancy(msg)
-        check_frame(COVERAGE_TOPIC, grid_arrays.frame_id, self.params.map_frame)
+        check_frame(MAP_TOPIC, grid_arrays.frame_id, self.params.map_frame)
         if (grid_arrays.data.shape != self.map.free_mask.shape
                 or not np.isclose(grid_arrays.resolution, self.map.resolution)
                 or not np.allclose(grid_arrays.origin, self.map.origin)):
             raise Rejected(
-                f'{COVERAGE_TOPIC}: a {grid_arrays.data.shape[1]}x{grid_arrays.data.shape[0]} '
+                f'{MAP_TOPIC}: a {grid_arrays.data.shape[1]}x{grid_arrays.data.shape[0]} '
                 f'map of {grid_arrays.resolution} m cells at {grid_arrays.origin} is not this '
                 f"planner's {self.map.width}x{self.map.height} map of {self.map.resolution} m "
                 f'cells at {self.map.origin}')

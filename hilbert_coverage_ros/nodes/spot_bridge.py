@@ -42,12 +42,14 @@ import os
 import sys
 from typing import Any, Optional
 
+from hilbert_coverage_ros.graph import (
+    ODOM_TOPIC, SE2_TRAJECTORY_TOPIC, STATUS_TOPIC, SWARM_POSES_TOPIC, TRAJECTORY_TOPIC)
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
 from hilbert_coverage_ros.robots import keep_apart
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
+from hilbert_coverage_ros.robots.keep_apart import swarm_member
 from hilbert_coverage_ros.robots.sdk import ClockSkew, CommandResult, LeaseInfo, RobotState
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
@@ -133,10 +135,10 @@ def gate_trajectory(setpoints: msgs.Se2Setpoints, now_s: float, watchdog_reason:
     caps, a path into a keep-out zone (safety.KeepOutViolation); the speed cap and the zones
     cover the approach from the robot to the first setpoint too (safety.gate_command).
     """
-    check_frame('trajectory', setpoints.frame_id, params.trajectory_frame)
+    check_frame(TRAJECTORY_TOPIC, setpoints.frame_id, params.trajectory_frame)
     if not len(setpoints.t):
         raise Rejected('trajectory: no setpoints')
-    check_fresh('trajectory', setpoints.reference_ns, round(now_s * NS_PER_S),
+    check_fresh(TRAJECTORY_TOPIC, setpoints.reference_ns, round(now_s * NS_PER_S),
                 params.setpoint_timeout_s)
     if watchdog_reason is not None and not watchdog_reason.startswith('setpoints'):
         raise Rejected(f'trajectory: the watchdog holds the robot: {watchdog_reason}')
@@ -272,7 +274,7 @@ class SpotBridgeNode:
         self.last_command = 'none'
         self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
                        'start_offset_drops': 0, 'stops_sent': 0}
-        command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, 'sdk/se2_trajectory',
+        command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory, SE2_TRAJECTORY_TOPIC,
                                             qos.PLAN)
         self.sdk = connect_sdk(p, command_pub, self.zones)
         # Spot's order: E-Stop check-in (motor power allowed), body lease, then power on.
@@ -290,11 +292,11 @@ class SpotBridgeNode:
         p = self.params
         self.sdk.power_on()
         self.skew = self.sdk.time_sync()
-        self.status_pub = node.create_publisher(msgs.DiagnosticArray, 'status', qos.STREAM)
-        node.create_subscription(msgs.MultiDOFJointTrajectory, 'trajectory',
-                                 guarded(node, 'trajectory', self.on_trajectory), qos.PLAN)
-        node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
-                                 qos.SENSOR)
+        self.status_pub = node.create_publisher(msgs.DiagnosticArray, STATUS_TOPIC, qos.STREAM)
+        node.create_subscription(msgs.MultiDOFJointTrajectory, TRAJECTORY_TOPIC,
+                                 guarded(node, TRAJECTORY_TOPIC, self.on_trajectory), qos.PLAN)
+        node.create_subscription(msgs.Odometry, ODOM_TOPIC,
+                                 guarded(node, ODOM_TOPIC, self.on_odom), qos.SENSOR)
         node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control),
                           clock=self.steady)
         node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync),
@@ -449,8 +451,8 @@ class SpotBridgeNode:
         """
         p = self.params
         state = msgs.odometry_to_pose(msg)
-        check_frame('odom', str(msg.header.frame_id), p.odom_frame)
-        check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
+        check_frame(ODOM_TOPIC, str(msg.header.frame_id), p.odom_frame)
+        check_position(ODOM_TOPIC, state.x, state.y)  # absurd odometry counts as none: stop
         if self.pose is not None and state.stamp_ns <= self.pose.stamp_ns:
             self.node.get_logger().warning(
                 f'odom: not fed to the watchdog: stamped {state.stamp_ns} ns, not after the last '

@@ -24,6 +24,7 @@ import math
 import sys
 from typing import Any
 
+from hilbert_coverage_ros.graph import TRAJECTORY_PATH_TOPIC, TRAJECTORY_TOPIC, WAYPOINTS_TOPIC
 from hilbert_coverage_ros.motion import trajectory
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2,
@@ -91,18 +92,18 @@ class TrajectoryNode:
         self.node = node
         self.params = declare_params(node, TrajectoryParams)
         self.trajectory_pub = node.create_publisher(
-            msgs.MultiDOFJointTrajectory, 'trajectory', qos.PLAN)
-        self.path_pub = node.create_publisher(msgs.Path, 'trajectory_path', qos.PLAN)
-        node.create_subscription(msgs.Path, 'waypoints',
-                                 guarded(node, 'waypoints', self.on_waypoints), qos.PLAN)
+            msgs.MultiDOFJointTrajectory, TRAJECTORY_TOPIC, qos.PLAN)
+        self.path_pub = node.create_publisher(msgs.Path, TRAJECTORY_PATH_TOPIC, qos.PLAN)
+        node.create_subscription(msgs.Path, WAYPOINTS_TOPIC,
+                                 guarded(node, WAYPOINTS_TOPIC, self.on_waypoints), qos.PLAN)
 
     def on_waypoints(self, msg: Any) -> None:
         """Time-parameterise a plan and publish it with the reference time 'now'."""
         p = self.params
         points, frame_id, stamp_ns = msgs.points_from_path(msg)
         now = now_ns(self.node)
-        check_frame('waypoints', frame_id, p.frame_id)
-        check_fresh('waypoints', stamp_ns, now, p.max_waypoints_age_s)
+        check_frame(WAYPOINTS_TOPIC, frame_id, p.frame_id)
+        check_fresh(WAYPOINTS_TOPIC, stamp_ns, now, p.max_waypoints_age_s)
         if len(points) < 2:
             raise Rejected(f'waypoints: {len(points)} pose(s), a plan needs at least 2')
         samples = p.parameterize(points)

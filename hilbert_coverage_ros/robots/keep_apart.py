@@ -29,10 +29,6 @@ from typing import Optional
 from hilbert_coverage_ros.core import grid
 import numpy as np
 
-# The swarm's poses: nav_msgs/Path in frame map, poses[i] the latest odometry of robot i,
-# each stamped with that odometry's stamp (0: none received yet).
-SWARM_POSES_TOPIC = '/swarm/poses'
-
 # m, centre to centre, that robots keep: Spot is 1.1 m x 0.5 m, so two Spots at 1.5 m have
 # 0.4 m between them in the worst orientation. The default of the bridge's hold and the
 # planner's clearance.

@@ -33,18 +33,11 @@ import sysconfig
 import time
 from typing import Any, Optional
 
+from hilbert_coverage_ros import graph
+
 PACKAGE = 'hilbert_coverage_ros'
 EXECUTOR_ENV = 'HILBERT_COVERAGE_EXECUTOR'  # which rclpy executor a node spins (runtime.ros)
 EXECUTORS = ('single', 'events')
-# The console scripts that are nodes, and the module each one's main() lives in.
-NODE_MODULES = {
-    'kinematic_sim': 'hilbert_coverage_ros.nodes.kinematic_sim',
-    'spot_bridge': 'hilbert_coverage_ros.nodes.spot_bridge',
-    'trajectory': 'hilbert_coverage_ros.nodes.trajectory',
-    'planner': 'hilbert_coverage_ros.nodes.planner',
-    'coverage_monitor': 'hilbert_coverage_ros.nodes.coverage_monitor',
-    'bag_recorder': 'hilbert_coverage_ros.nodes.bag_recorder',
-}
 
 
 @dataclass(frozen=True)
@@ -100,7 +93,7 @@ def node_command(executable: str) -> list:
     script = Path(sysconfig.get_path('scripts')) / executable
     if script.is_file():
         return [str(script)]
-    return [sys.executable, '-m', NODE_MODULES[executable]]
+    return [sys.executable, '-m', graph.NODES[executable].module]
 
 
 def limit_discovery(env: Any) -> None:
@@ -197,8 +190,7 @@ def stop_in_waves(children: Sequence[Child], waves: Sequence[Sequence[str]],
     """
     Stop children wave by wave: those whose name ends with a wave's entries, then the rest.
 
-    The orchestrator stops the commanding nodes first (a bridge's last stop still reaches its
-    simulator), the bag recorder last (it records the others' final messages).
+    The ros runtime passes graph.STOP_WAVES (why that order: see there).
     """
     remaining = list(children)
     for wave in waves:

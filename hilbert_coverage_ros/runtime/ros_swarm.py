@@ -28,6 +28,7 @@ import signal
 import time
 from typing import Any, Optional, TYPE_CHECKING
 
+from hilbert_coverage_ros.graph import CLOCK_TOPIC
 from hilbert_coverage_ros.runtime import msgs, qos
 from hilbert_coverage_ros.runtime.launch import Child, first_dead
 
@@ -35,7 +36,6 @@ if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects onl
     from hilbert_coverage_ros.runtime.ros import RosSession
     from hilbert_coverage_ros.runtime.stop import StopRequest
 
-CLOCK_TOPIC = '/clock'
 POLL_PERIOD_S = 0.2  # s wall, how often children, coverage and the time limit are checked
 GRAPH_POLL_PERIOD_S = 0.25  # s wall, how often discovery is checked while starting
 
