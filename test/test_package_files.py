@@ -103,3 +103,9 @@ def test_an_installed_copy_searches_the_share_of_its_own_prefix(monkeypatch, tmp
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.share_dirs() == [tmp_path / 'share' / PACKAGE, PIP_SHARE]
+
+
+def test_every_folder_of_modules_is_a_package_setup_installs():
+    # find_packages skips a folder without __init__.py: it would import from a checkout only.
+    folders = {path.parent for path in (ROOT / PACKAGE).rglob('*.py')}
+    assert [f for f in folders if not (f / '__init__.py').is_file()] == []

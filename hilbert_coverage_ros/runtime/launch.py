@@ -34,8 +34,8 @@ import time
 from typing import Any, Optional
 
 from hilbert_coverage_ros import graph
+from hilbert_coverage_ros.package_files import PACKAGE
 
-PACKAGE = 'hilbert_coverage_ros'
 EXECUTOR_ENV = 'HILBERT_COVERAGE_EXECUTOR'  # which rclpy executor a node spins (runtime.ros)
 EXECUTORS = ('single', 'events')
 
