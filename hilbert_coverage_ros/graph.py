@@ -84,7 +84,7 @@ ROBOT_EXECUTABLES = tuple(exe for exe, spec in NODES.items() if spec.role == 'ro
 # (it records everyone's final messages).
 STOP_WAVES = tuple(
     tuple(exe for exe in SWARM_EXECUTABLES + ROBOT_EXECUTABLES if NODES[exe].stop_wave == wave)
-    for wave in range(2))
+    for wave in sorted({NODES[exe].stop_wave for exe in SWARM_EXECUTABLES + ROBOT_EXECUTABLES}))
 
 
 class TopicSpec(NamedTuple):
@@ -94,7 +94,7 @@ class TopicSpec(NamedTuple):
     qos: str  # the publisher's profile
     reader_qos: str  # the subscribers' profile
     publisher: str  # executable
-    readers: tuple = ()  # executables that always subscribe ('swarm' nodes: to every robot's)
+    readers: tuple = ()  # executables that always subscribe (a 'swarm' node: every robot's)
     optional_readers: tuple = ()  # executables that subscribe when their parameters say so
 
 
