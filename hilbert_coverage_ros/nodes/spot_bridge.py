@@ -27,13 +27,15 @@ from dataclasses import dataclass
 import sys
 from typing import Any, Optional
 
+from hilbert_coverage_ros.graph import (
+    ODOM_TOPIC, SE2_TRAJECTORY_TOPIC, STATUS_TOPIC, SWARM_POSES_TOPIC, TRAJECTORY_TOPIC)
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
 from hilbert_coverage_ros.robots import keep_apart
 from hilbert_coverage_ros.robots import registry
 from hilbert_coverage_ros.robots import safety
-from hilbert_coverage_ros.robots.keep_apart import swarm_member, SWARM_POSES_TOPIC
+from hilbert_coverage_ros.robots.keep_apart import swarm_member
 from hilbert_coverage_ros.robots.sdk import RobotState, SdkSettings
 from hilbert_coverage_ros.robots.separation_hold import SeparationHold
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
@@ -119,10 +121,10 @@ def gate_trajectory(setpoints: conversions.Se2Setpoints, now_s: float,
     first setpoint is refused rather than given an approach: an approach the bridge invents is
     a motion no planner checked.
     """
-    check_frame('trajectory', setpoints.frame_id, params.trajectory_frame)
+    check_frame(TRAJECTORY_TOPIC, setpoints.frame_id, params.trajectory_frame)
     if not len(setpoints.t):
         raise Rejected('trajectory: no setpoints')
-    check_fresh('trajectory', setpoints.reference_ns, round(now_s * NS_PER_S),
+    check_fresh(TRAJECTORY_TOPIC, setpoints.reference_ns, round(now_s * NS_PER_S),
                 params.setpoint_timeout_s)
     if watchdog_reason is not None and not watchdog_reason.startswith('setpoints'):
         raise Rejected(f'trajectory: the watchdog holds the robot: {watchdog_reason}')
@@ -155,7 +157,7 @@ class SpotBridgeNode:
         self.counts = {'commands_sent': 0, 'commands_dropped': 0, 'keep_out_drops': 0,
                        'start_offset_drops': 0, 'stops_sent': 0}
         self.command_pub = node.create_publisher(msgs.MultiDOFJointTrajectory,
-                                                 'sdk/se2_trajectory', qos.PLAN)
+                                                 SE2_TRAJECTORY_TOPIC, qos.PLAN)
         self.sdk_kind = registry.sdk_kind(p.sdk)
         self.sdk = registry.connect(p.sdk, SdkSettings(
             p.robot_hostname, p.command_frame, p.max_speed_mps, p.max_turn_rate_radps, self.zones,
@@ -175,11 +177,11 @@ class SpotBridgeNode:
         p = self.params
         self.sdk.power_on()
         self.skew = self.sdk.time_sync()
-        self.status_pub = node.create_publisher(msgs.DiagnosticArray, 'status', qos.STREAM)
-        node.create_subscription(msgs.MultiDOFJointTrajectory, 'trajectory',
-                                 guarded(node, 'trajectory', self.on_trajectory), qos.PLAN)
-        node.create_subscription(msgs.Odometry, 'odom', guarded(node, 'odom', self.on_odom),
-                                 qos.SENSOR)
+        self.status_pub = node.create_publisher(msgs.DiagnosticArray, STATUS_TOPIC, qos.STREAM)
+        node.create_subscription(msgs.MultiDOFJointTrajectory, TRAJECTORY_TOPIC,
+                                 guarded(node, TRAJECTORY_TOPIC, self.on_trajectory), qos.PLAN)
+        node.create_subscription(msgs.Odometry, ODOM_TOPIC,
+                                 guarded(node, ODOM_TOPIC, self.on_odom), qos.SENSOR)
         node.create_timer(p.control_period_s, guarded(node, 'watchdog', self.on_control),
                           clock=self.steady)
         node.create_timer(p.time_sync_period_s, guarded(node, 'time_sync', self.on_time_sync),
@@ -313,8 +315,8 @@ class SpotBridgeNode:
         """
         p = self.params
         state = conversions.odometry_to_pose(msg)
-        check_frame('odom', str(msg.header.frame_id), p.odom_frame)
-        check_position('odom', state.x, state.y)  # absurd odometry counts as none: stop
+        check_frame(ODOM_TOPIC, str(msg.header.frame_id), p.odom_frame)
+        check_position(ODOM_TOPIC, state.x, state.y)  # absurd odometry counts as none: stop
         if self.pose is not None and state.stamp_ns <= self.pose.stamp_ns:
             self.node.get_logger().warning(
                 f'odom: not fed to the watchdog: stamped {state.stamp_ns} ns, not after the last '
