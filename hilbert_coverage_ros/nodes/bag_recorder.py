@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import sys
 from typing import Any
 
+from hilbert_coverage_ros.bags.writer import BagWriter, STORAGE
 from hilbert_coverage_ros.nodes.common import guarded, MIN_TIME_S, now_ns
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.bag_writer import BagWriter, STORAGE
 from hilbert_coverage_ros.runtime.params import check_ranges, declare_params, param
 from hilbert_coverage_ros.runtime.qos import spec_of
 

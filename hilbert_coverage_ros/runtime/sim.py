@@ -29,8 +29,8 @@ import re
 import traceback
 from typing import Any, NamedTuple, Optional
 
+from hilbert_coverage_ros.bags.writer import BagWriter
 from hilbert_coverage_ros.runtime import msgs
-from hilbert_coverage_ros.runtime.bag_writer import BagWriter
 from hilbert_coverage_ros.runtime.params import (
     load_ros2_params_yaml, ParameterValueRefused, range_refusal, ros_type_code)
 from hilbert_coverage_ros.runtime.qos import spec_of
