@@ -16,8 +16,8 @@
 Benchmark the rosbag replay analysis: odometry messages analysed per second.
 
 Writes a bag of 4 robots x 50,000 odometry messages (50 Hz, re-planned every 10 s), times
-``fidelity.analyse`` and a naive peer (typestore deserialisation of every message and a Python
-distance loop) on the same bag, and checks that both agree.
+``bags.analysis.analyse`` and a naive peer (typestore deserialisation of every message and a
+Python distance loop) on the same bag, and checks that both agree.
 """
 
 import argparse
@@ -29,7 +29,7 @@ import tempfile
 import time
 import tracemalloc
 
-from hilbert_coverage_ros import fidelity
+from hilbert_coverage_ros.bags.analysis import analyse
 import numpy as np
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
@@ -153,7 +153,7 @@ def naive_peer(bag: Path) -> dict:
 def traced_peak_mib(bag: Path) -> float:
     """Peak Python heap (MiB) while analysing the bag."""
     tracemalloc.start()
-    fidelity.analyse(str(bag))
+    analyse(str(bag))
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return peak
@@ -175,7 +175,7 @@ def main() -> int:
         bag_mib = sum(p.stat().st_size for p in bag.iterdir()) / 2**20
 
         t0 = time.perf_counter()
-        result = fidelity.analyse(str(bag))
+        result = analyse(str(bag))
         fast_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         naive = naive_peer(bag)
@@ -191,7 +191,7 @@ def main() -> int:
     print(f'bag: {args.storage}, {odom_messages} odometry messages from {args.robots} robots, '
           f'{bag_mib:.1f} MiB, written in {write_s:.1f} s')
     print(f'{"analysis":<34} {"seconds":>8} {"odom msgs/s":>12}')
-    print(f'{"fidelity.analyse (streaming)":<34} {fast_s:>8.2f} {fast_rate:>12,.0f}')
+    print(f'{"bags.analysis.analyse (streaming)":<34} {fast_s:>8.2f} {fast_rate:>12,.0f}')
     print(f'{"naive: typestore + Python loop":<34} {naive_s:>8.2f} {naive_rate:>12,.0f}')
     print(f'speed-up {fast_rate / naive_rate:.1f}x; mean deviations agree to {agree:.1e} m')
     print(f'peak traced memory of the analysis: {peak_mib:.1f} MiB for this bag, '

@@ -30,7 +30,8 @@ import json
 from pathlib import Path
 import tempfile
 
-from hilbert_coverage_ros import fidelity, orchestrator
+from hilbert_coverage_ros import orchestrator
+from hilbert_coverage_ros.bags.analysis import robot_positions
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import msgs
 from hilbert_coverage_ros.runtime.params import load_ros2_params_yaml
@@ -81,7 +82,7 @@ def run(name: str, zone: str, max_sim_time_s: float, out: Path) -> dict:
     result, observer = orchestrator.run_sim(cfg)
     margin = load_ros2_params_yaml(params, '/robot_0/spot_bridge')['keep_out_margin_m']
     zones = safety.parse_keep_out_zones(zone, margin)
-    truth = fidelity.robot_positions(str(bag))
+    truth = robot_positions(str(bag))
     cells = int((np.asarray(msgs.grid_from_occupancy(observer.coverage_map).data) != 100).sum())
     return {
         'run': name, 'covered': result.covered, 'coverage_ratio': result.coverage_ratio,

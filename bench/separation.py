@@ -35,7 +35,7 @@ import tempfile
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hilbert_coverage_ros.fidelity import ground_truth_tracks  # noqa: E402
+from hilbert_coverage_ros.bags.analysis import ground_truth_tracks  # noqa: E402
 from hilbert_coverage_ros.orchestrator import (  # noqa: E402
     default_params_file, run_sim, single_threaded_inference, SwarmConfig)
 from hilbert_coverage_ros.robots.keep_apart import min_pairwise_distance  # noqa: E402

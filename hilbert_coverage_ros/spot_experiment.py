@@ -31,7 +31,8 @@ from pathlib import Path
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros import fidelity, orchestrator
+from hilbert_coverage_ros import orchestrator
+from hilbert_coverage_ros.bags.analysis import analyse
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.nodes.common import MapParams
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
@@ -125,7 +126,7 @@ class SpotTrial:
 
 def score_run(bag: Path) -> dict:
     """Score one run's bag: the swarm's coverage figures and robot_0's path fidelity."""
-    result = fidelity.analyse(str(bag))
+    result = analyse(str(bag))
     robot = result.robots['robot_0']
     swarm = result.swarm
     return {

@@ -420,7 +420,7 @@ def test_four_robots_cover_every_cell_outside_a_keep_out_zone_and_never_enter_it
     Before the planners and the monitor knew the zones, the bridges dropped the plans through
     the zone every re-plan period and the swarm stopped short of coverage until the time limit.
     """
-    from hilbert_coverage_ros import fidelity
+    from hilbert_coverage_ros.bags.analysis import robot_positions
     from hilbert_coverage_ros.nodes.common import map_from_params, MapParams
 
     params = orchestrator.default_params_file()
@@ -433,7 +433,7 @@ def test_four_robots_cover_every_cell_outside_a_keep_out_zone_and_never_enter_it
     assert sum(row['cells_first_visited'] for row in result.rows) == int(coverable.sum())
     margin = load_ros2_params_yaml(params, '/robot_0/spot_bridge')['keep_out_margin_m']
     zones = safety.parse_keep_out_zones(CENTRE_ZONE, margin)
-    truth = fidelity.robot_positions(str(tmp_path / 'bag'))
+    truth = robot_positions(str(tmp_path / 'bag'))
     assert sorted(truth) == [f'/robot_{i}' for i in range(4)]
     for xy in truth.values():  # 10 Hz samples and the segments between them
         assert len(xy) > 100 and safety.keep_out_violation(xy, zones) is None
@@ -580,7 +580,7 @@ def test_the_ros_runtime_without_rclpy_is_one_line_and_exit_2(tmp_path, capsys, 
 
 
 def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
-    from hilbert_coverage_ros.fidelity import ground_truth_tracks
+    from hilbert_coverage_ros.bags.analysis import ground_truth_tracks
     from hilbert_coverage_ros.robots.keep_apart import min_pairwise_distance
 
     # Nearest-frontier robots on an open 4 x 4 map of 2 m cells drive through each other
