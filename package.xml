@@ -32,7 +32,7 @@
   <exec_depend>python3-tqdm</exec_depend>
   <!--
     Pip-only runtime dependencies, installed by the README's step
-    `pip install -r requirements.txt` (pinned there): torch (CPU wheel), toppra, rosbags,
+    `pip install -r requirements.txt` (pinned there): torch (CPU wheel), toppra, rosbags, mcap,
     gymnasium, pettingzoo, safetensors, tensorboard. None has a rosdep key to declare here:
     python3-pytorch-pip is an alias marked migrate_eol_2025_04_30 in python.yaml;
     python3-rosbags-pip was added in 2023 (ros/rosdistro#37795) but is absent from the 2025

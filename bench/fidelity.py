@@ -17,7 +17,8 @@ Benchmark the rosbag replay analysis: odometry messages analysed per second.
 
 Writes a bag of 4 robots x 50,000 odometry messages (50 Hz, re-planned every 10 s), times
 ``bags.analysis.analyse`` and a naive peer (typestore deserialisation of every message and a
-Python distance loop) on the same bag, and checks that both agree.
+Python distance loop) on the same bag, and checks that both agree; for MCAP also the salvage
+path (the same bag without its metadata.yaml, read by the mcap package), which must agree too.
 """
 
 import argparse
@@ -29,56 +30,18 @@ import tempfile
 import time
 import tracemalloc
 
-from hilbert_coverage_ros.bags.analysis import analyse
-import numpy as np
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.typesys import get_typestore, Stores
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
 
-TS = get_typestore(Stores.ROS2_JAZZY)
-T = TS.types
-NS = 1_000_000_000
+from bag_messages import NS, occupancy, odom, plan, TS  # noqa: E402  the tests' message builders
+from hilbert_coverage_ros.bags.analysis import analyse  # noqa: E402
+import numpy as np  # noqa: E402
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer  # noqa: E402
+
 RATE_HZ = 50
 SPEED_MPS = 0.8
 REPLAN_S = 10.0
 HORIZON = 16  # waypoints per plan
 QUADRANT_CELLS = 20  # each robot sweeps a 20 x 20 m quadrant of a 40 x 40 m map, 1 m cells
-
-
-def _header(t_ns: int, frame: str):
-    return T['std_msgs/msg/Header'](
-        stamp=T['builtin_interfaces/msg/Time'](sec=t_ns // NS, nanosec=t_ns % NS), frame_id=frame)
-
-
-def _pose(x: float, y: float):
-    return T['geometry_msgs/msg/Pose'](
-        position=T['geometry_msgs/msg/Point'](x=x, y=y, z=0.0),
-        orientation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0))
-
-
-def _odom(t_ns: int, x: float, y: float):
-    zero = T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
-    return T['nav_msgs/msg/Odometry'](
-        header=_header(t_ns, 'odom'), child_frame_id='base_link',
-        pose=T['geometry_msgs/msg/PoseWithCovariance'](pose=_pose(x, y), covariance=np.zeros(36)),
-        twist=T['geometry_msgs/msg/TwistWithCovariance'](
-            twist=T['geometry_msgs/msg/Twist'](linear=zero, angular=zero),
-            covariance=np.zeros(36)))
-
-
-def _plan(t_ns: int, points: np.ndarray):
-    poses = [T['geometry_msgs/msg/PoseStamped'](header=_header(t_ns, 'map'),
-                                                pose=_pose(float(x), float(y)))
-             for x, y in points]
-    return T['nav_msgs/msg/Path'](header=_header(t_ns, 'map'), poses=poses)
-
-
-def _map(free: np.ndarray):
-    info = T['nav_msgs/msg/MapMetaData'](
-        map_load_time=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), resolution=1.0,
-        width=free.shape[1], height=free.shape[0], origin=_pose(0.0, 0.0))
-    return T['nav_msgs/msg/OccupancyGrid'](
-        header=_header(0, 'map'), info=info,
-        data=np.where(free, 0, 100).astype(np.int8).ravel())
 
 
 def lawnmower(corner: tuple) -> np.ndarray:
@@ -97,7 +60,7 @@ def write_bench_bag(path: Path, storage, robots: int, samples: int) -> int:
     with Writer(path, version=9, storage_plugin=storage) as writer:
         grid_conn = writer.add_connection('/coverage/map', 'nav_msgs/msg/OccupancyGrid',
                                           typestore=TS)
-        grid_msg = _map(np.ones((40, 40), bool))
+        grid_msg = occupancy(0, np.ones((40, 40), bool), 1.0)
         writer.write(grid_conn, 0, TS.serialize_cdr(grid_msg, 'nav_msgs/msg/OccupancyGrid'))
         streams = []
         for i in range(robots):
@@ -119,9 +82,9 @@ def write_bench_bag(path: Path, storage, robots: int, samples: int) -> int:
                 if k % replan_every == 0:
                     at = int(np.searchsorted(arc, s[k], side='right')) - 1
                     writer.write(plan_conn, t_ns - 1, TS.serialize_cdr(
-                        _plan(t_ns - 1, route[at:at + HORIZON]), 'nav_msgs/msg/Path'))
+                        plan(t_ns - 1, route[at:at + HORIZON]), 'nav_msgs/msg/Path'))
                 writer.write(odom_conn, t_ns, TS.serialize_cdr(
-                    _odom(t_ns, float(xy[k, 0]), float(xy[k, 1])), 'nav_msgs/msg/Odometry'))
+                    odom(t_ns, float(xy[k, 0]), float(xy[k, 1])), 'nav_msgs/msg/Odometry'))
     return robots * samples
 
 
@@ -159,6 +122,18 @@ def traced_peak_mib(bag: Path) -> float:
     return peak
 
 
+def timed_salvage(bag: Path) -> tuple:
+    """Analyse the bag with its metadata.yaml hidden (the salvage path); (seconds, result)."""
+    metadata = bag / 'metadata.yaml'
+    hidden = metadata.rename(bag / 'metadata.yaml.hidden')
+    try:
+        t0 = time.perf_counter()
+        result = analyse(str(bag))
+        return time.perf_counter() - t0, result
+    finally:
+        hidden.rename(metadata)
+
+
 def main() -> int:
     """Run the benchmark; print a table and, last, one JSON line."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
@@ -180,6 +155,7 @@ def main() -> int:
         t0 = time.perf_counter()
         naive = naive_peer(bag)
         naive_s = time.perf_counter() - t0
+        salvage_s, salvaged = timed_salvage(bag) if args.storage == 'mcap' else (None, None)
         peak_mib = traced_peak_mib(bag)
         small = Path(tmp) / 'quarter'
         write_bench_bag(small, storage, args.robots, args.samples // 4)
@@ -188,23 +164,33 @@ def main() -> int:
     agree = max(abs(result.robots[name]['mean_lateral_deviation_m'] - value)
                 for name, value in naive.items())
     fast_rate, naive_rate = odom_messages / fast_s, odom_messages / naive_s
+    salvage_rate = None if salvage_s is None else odom_messages / salvage_s
+    salvage_agrees = salvaged is None or (salvaged.partial and salvaged.robots == result.robots
+                                          and salvaged.swarm == result.swarm)
     print(f'bag: {args.storage}, {odom_messages} odometry messages from {args.robots} robots, '
           f'{bag_mib:.1f} MiB, written in {write_s:.1f} s')
     print(f'{"analysis":<34} {"seconds":>8} {"odom msgs/s":>12}')
     print(f'{"bags.analysis.analyse (streaming)":<34} {fast_s:>8.2f} {fast_rate:>12,.0f}')
     print(f'{"naive: typestore + Python loop":<34} {naive_s:>8.2f} {naive_rate:>12,.0f}')
-    print(f'speed-up {fast_rate / naive_rate:.1f}x; mean deviations agree to {agree:.1e} m')
+    if salvage_s is not None:
+        print(f'{"salvage: no metadata.yaml (mcap)":<34} {salvage_s:>8.2f} {salvage_rate:>12,.0f}')
+    print(f'speed-up {fast_rate / naive_rate:.1f}x; mean deviations agree to {agree:.1e} m'
+          + ('' if salvaged is None else
+             f'; salvage gives {"the same" if salvage_agrees else "OTHER"} figures'))
     print(f'peak traced memory of the analysis: {peak_mib:.1f} MiB for this bag, '
           f'{small_peak_mib:.1f} MiB for a bag a quarter as long')
     print(json.dumps({
         'storage': args.storage, 'odom_messages': odom_messages, 'bag_mib': round(bag_mib, 1),
         'fidelity_s': round(fast_s, 3), 'fidelity_msgs_per_s': round(fast_rate),
         'naive_s': round(naive_s, 3), 'naive_msgs_per_s': round(naive_rate),
+        'salvage_s': None if salvage_s is None else round(salvage_s, 3),
+        'salvage_msgs_per_s': None if salvage_rate is None else round(salvage_rate),
+        'salvage_agrees': salvage_agrees,
         'speedup': round(fast_rate / naive_rate, 2), 'max_mean_deviation_diff_m': agree,
         'peak_traced_mib': round(peak_mib, 1),
         'peak_traced_mib_quarter_bag': round(small_peak_mib, 1), 'target_msgs_per_s': 50_000,
         'meets_target': fast_rate >= 50_000}))
-    return 0 if agree < 1e-9 else 1
+    return 0 if agree < 1e-9 and salvage_agrees else 1
 
 
 if __name__ == '__main__':

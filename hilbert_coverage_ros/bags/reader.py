@@ -17,19 +17,27 @@
 Reading a rosbag2 bag (MCAP or sqlite3) as one stream of messages in receive-time order.
 
 Healthy bags are read by ``rosbags``. A bag it cannot open is salvaged storage file by storage
-file: sqlite3 files through ``rosbags`` again, MCAP files record by record (no summary, footer
-or metadata.yaml needed), up to where they break.
+file: sqlite3 files through ``rosbags`` again, MCAP files record by record through the ``mcap``
+package's ``StreamReader`` (no summary, footer or metadata.yaml needed), up to where they break.
 """
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+import io
+import mmap
 from pathlib import Path
 import struct
+from typing import Optional
 
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import EndOfFile
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
+from mcap.stream_reader import breakup_chunk, StreamReader
 from rosbags.rosbag2 import Reader, ReaderError
 
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
-MAX_CUT_BYTES = 1 << 26  # most bytes read of a record cut by the end of a damaged MCAP file
+MAX_RECORD_BYTES = 1 << 26  # largest MCAP record the salvage reads; a larger one ends it
 
 
 class BagError(ValueError):
@@ -103,135 +111,92 @@ def one_line(err: BaseException) -> str:
     return ' '.join(str(err).split()) or type(err).__name__
 
 
-def _zstd_decompress(data: bytes) -> bytes:
-    try:
-        from compression import zstd  # Python >= 3.14
-    except ImportError:
-        try:
-            from backports import zstd
-        except ImportError:
-            import zstandard
-            return zstandard.ZstdDecompressor().decompressobj().decompress(data)
-    return zstd.decompress(data)
-
-
-def _lz4_decompress(data: bytes) -> bytes:
-    from lz4.frame import decompress
-    return decompress(data)
-
-
-_DECOMPRESS = {'': bytes, 'zstd': _zstd_decompress, 'lz4': _lz4_decompress}
-
-
-class _CutRecord(ValueError):
-    """An MCAP record runs past the end of the data; ``body`` holds the bytes that are there."""
-
-    def __init__(self, message: str, opcode: int, body) -> None:
-        super().__init__(message)
-        self.opcode = opcode
-        self.body = body
-
-
-def _mcap_records(buf, start: int, end: int) -> Iterator[tuple]:
-    """Yield (opcode, body) of the MCAP records in buf[start:end]; _CutRecord at a cut."""
-    pos = start
-    while pos < end:
-        if pos + 9 > end:
-            raise _CutRecord(f'record header cut at byte {pos}', -1, buf[0:0])
-        size = int.from_bytes(buf[pos + 1:pos + 9], 'little')
-        if pos + 9 + size > end:
-            raise _CutRecord(f'record of {size} bytes cut at byte {pos}', buf[pos],
-                             buf[pos + 9:end])
-        yield buf[pos], buf[pos + 9:pos + 9 + size]
-        pos += 9 + size
-
-
-def _file_records(stream, size: int) -> Iterator[tuple]:
-    """Yield (opcode, body) of the MCAP records read from a file; _CutRecord at a cut."""
-    while stream.tell() < size:
-        pos = stream.tell()
-        head = stream.read(9)
-        if len(head) < 9:
-            raise _CutRecord(f'record header cut at byte {pos}', -1, memoryview(b''))
-        length = int.from_bytes(head[1:], 'little')
-        # A cut record is read only up to the end of the file (and at most MAX_CUT_BYTES).
-        body = stream.read(min(length, size - pos - 9, MAX_CUT_BYTES))
-        if len(body) < length:
-            raise _CutRecord(f'record of {length} bytes cut at byte {pos}', head[0],
-                             memoryview(body))
-        yield head[0], memoryview(body)
-
-
-def _mcap_string(body, pos: int) -> tuple:
-    size = int.from_bytes(body[pos:pos + 4], 'little')
-    if pos + 4 + size > len(body):
-        raise ValueError(f'string of {size} bytes cut at byte {pos}')
-    return bytes(body[pos + 4:pos + 4 + size]).decode(), pos + 4 + size
-
-
 def _salvage_mcap(path: Path, wanted, problems: list) -> Iterator[tuple]:
     """
-    Scan an MCAP file record by record (no summary or footer needed) until it ends or breaks.
+    Read an MCAP file record by record (no summary or footer needed) until it ends or breaks.
 
-    rosbag2 writes chunks in time order; inside a chunk messages are ordered by receive time. An
-    uncompressed chunk cut by the end of the file still gives the messages before the cut. Only
-    one record is held in memory at a time.
+    rosbag2 writes chunks in time order; the messages of a chunk are yielded sorted by receive
+    time. An uncompressed chunk cut by the end of the file still gives the messages before the
+    cut. The file is memory-mapped: one record at a time is copied out of it.
     """
-    schemas: dict = {}
-    channels: dict = {}  # id -> (topic, msgtype), only the channels `wanted` keeps
-
-    def chunk_messages(body, complete: bool) -> list:
-        compression, pos = _mcap_string(body, 28)
-        size = int.from_bytes(body[pos:pos + 8], 'little')
-        if complete:
-            inner = memoryview(_DECOMPRESS[compression](bytes(body[pos + 8:pos + 8 + size])))
-        elif compression == '':
-            inner = body[pos + 8:pos + 8 + size]
-        else:
-            return []
-        found: list = []
-        try:
-            for message in body_messages(_mcap_records(inner, 0, len(inner))):
-                found.append(message)
-        except _CutRecord:
-            if complete:
-                raise
-        return sorted(found, key=lambda m: m[2])
-
-    def body_messages(records) -> Iterator[tuple]:
-        for opcode, body in records:
-            if opcode == 0x03:
-                name, _ = _mcap_string(body, 2)
-                schemas[int.from_bytes(body[:2], 'little')] = name
-            elif opcode == 0x04:
-                topic, _ = _mcap_string(body, 4)
-                msgtype = schemas.get(int.from_bytes(body[2:4], 'little'), '')
-                if wanted(topic, msgtype):
-                    channels[int.from_bytes(body[:2], 'little')] = (topic, msgtype)
-            elif opcode == 0x05:
-                channel = channels.get(int.from_bytes(body[:2], 'little'))
-                if channel is not None and len(body) >= 22:
-                    stamp = int.from_bytes(body[6:14], 'little')
-                    yield channel[0], channel[1], stamp, bytes(body[22:])
-            elif opcode == 0x06:
-                yield from chunk_messages(body, complete=True)
-            elif opcode in (0x02, 0x0F):  # footer, data end
-                return
-
-    with path.open('rb') as stream:
-        if stream.read(8) != _MCAP_MAGIC:
+    with path.open('rb') as file:
+        if file.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
             empty = path.stat().st_size == 0
             problems.append(f'{path.name}: ' + ('empty file' if empty else 'not an MCAP file'))
             return
+        with mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            data.seek(len(_MCAP_MAGIC))
+            channels = _Channels(wanted)
+            record_at = data.tell()
+            cut = False
+            try:
+                for record in StreamReader(data, skip_magic=True, emit_chunks=True,
+                                           record_size_limit=MAX_RECORD_BYTES).records:
+                    if isinstance(record, (DataEnd, Footer)):
+                        return
+                    yield from channels.messages(record)
+                    record_at = data.tell()
+            except BagError:
+                raise
+            except Exception as err:  # noqa: BLE001 mcap's, struct's and a decompressor's errors
+                cut = isinstance(err, (EndOfFile, struct.error)) and data.tell() >= data.size()
+                problems.append(f'{path.name}: ' + (_cut_record(data, record_at) if cut else
+                                f'stopped at damaged data: {type(err).__name__}: {one_line(err)}'))
+            if cut:
+                yield from channels.cut_chunk(data[record_at:])
+
+
+class _Channels:
+    """The schemas and wanted channels of one MCAP file so far, and the messages on them."""
+
+    def __init__(self, wanted: Callable[[str, str], bool]) -> None:
+        self.wanted = wanted
+        self.schemas: dict = {}  # id -> message type
+        self.topics: dict = {}  # channel id -> (topic, msgtype), only the channels kept
+
+    def message(self, record) -> Optional[tuple]:
+        """Note a schema or channel; (topic, msgtype, log_time_ns, data) of a wanted message."""
+        if isinstance(record, Schema):
+            self.schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            msgtype = self.schemas.get(record.schema_id, '')
+            if self.wanted(record.topic, msgtype):
+                self.topics[record.id] = (record.topic, msgtype)
+        elif isinstance(record, Message) and record.channel_id in self.topics:
+            return (*self.topics[record.channel_id], record.log_time, record.data)
+        return None
+
+    def messages(self, record) -> list:
+        """Return the wanted messages of a record (a chunk's sorted by receive time)."""
+        if isinstance(record, Chunk):
+            return _by_time(map(self.message, breakup_chunk(record)))
+        message = self.message(record)
+        return [] if message is None else [message]
+
+    def cut_chunk(self, record: bytes) -> list:
+        """Return the wanted messages before the cut of a record cut by the end of the file."""
+        found: list = []
+        if record[:1] != bytes([Opcode.CHUNK]):
+            return found
         try:
-            yield from body_messages(_file_records(stream, path.stat().st_size))
+            chunk = Chunk.read(ReadDataStream(io.BytesIO(record[9:])))
+            if chunk.compression == '':  # a compressed one cannot be decompressed in part
+                for inner in StreamReader(io.BytesIO(chunk.data), skip_magic=True).records:
+                    found.append(self.message(inner))
         except BagError:
             raise
-        except _CutRecord as cut:
-            if cut.opcode == 0x06:
-                yield from chunk_messages(cut.body, complete=False)
-            problems.append(f'{path.name}: file ends inside a record ({cut})')
-        except (ValueError, KeyError, IndexError, ImportError, UnicodeDecodeError) as err:
-            problems.append(f'{path.name}: stopped at damaged data: {one_line(err)}')
-        except Exception as err:  # noqa: BLE001 a decompressor's own error class
-            problems.append(f'{path.name}: stopped at damaged chunk: {one_line(err)}')
+        except Exception:  # noqa: BLE001 the cut, whatever the record parser makes of it
+            pass
+        return _by_time(found)
+
+
+def _cut_record(data: mmap.mmap, at: int) -> str:
+    head = data[at:at + 9]
+    if len(head) < 9:
+        return f'file ends inside a record (record header cut at byte {at})'
+    return f'file ends inside a record (record of {int.from_bytes(head[1:], "little")} bytes ' \
+        f'cut at byte {at})'
+
+
+def _by_time(messages) -> list:
+    return sorted((m for m in messages if m is not None), key=lambda m: m[2])
