@@ -35,7 +35,7 @@ import tempfile
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hilbert_coverage_ros.fidelity import ground_truth_tracks  # noqa: E402
+from hilbert_coverage_ros.bags.analysis import ground_truth_tracks  # noqa: E402
 from hilbert_coverage_ros.robots.keep_apart import min_pairwise_distance  # noqa: E402
 from hilbert_coverage_ros.swarm import sim_run  # noqa: E402
 from hilbert_coverage_ros.swarm.config import default_params_file, SwarmConfig  # noqa: E402

@@ -31,7 +31,7 @@ from pathlib import Path
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros import fidelity
+from hilbert_coverage_ros.bags.analysis import analyse
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.graph import robot_namespace
 from hilbert_coverage_ros.nodes.common import MapParams
@@ -128,7 +128,7 @@ class SpotTrial:
 
 def score_run(bag: Path) -> dict:
     """Score one run's bag: the swarm's coverage figures and robot_0's path fidelity."""
-    result = fidelity.analyse(str(bag))
+    result = analyse(str(bag))
     robot = result.robots['robot_0']
     swarm = result.swarm
     return {

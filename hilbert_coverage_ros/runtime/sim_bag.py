@@ -17,8 +17,8 @@
 from collections.abc import Sequence
 from typing import Any, Optional
 
+from hilbert_coverage_ros.bags.writer import BagWriter
 from hilbert_coverage_ros.runtime import cdr, msgs
-from hilbert_coverage_ros.runtime.bag_writer import BagWriter
 from hilbert_coverage_ros.runtime.qos import spec_of
 from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 
