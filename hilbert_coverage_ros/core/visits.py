@@ -26,6 +26,7 @@ import numpy as np
 NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot not seen yet
 
 CellIndex = Union[int, slice, np.ndarray]
+_UNSIGNED = {size: np.dtype(f'u{size}') for size in (1, 2, 4, 8)}  # key width -> view
 
 
 def _check_keys(keys) -> np.ndarray:
@@ -147,7 +148,7 @@ class VisitCounter:
         if count == 0:
             return np.zeros(0, dtype=bool)
         # One reduction checks both bounds: negative keys wrap to huge unsigned ones.
-        if int(keys.view(np.dtype(f'u{keys.itemsize}')).max()) >= self.cells:
+        if int(keys.view(_UNSIGNED[keys.itemsize]).max()) >= self.cells:
             raise ValueError(f'keys must be in 0..{self.cells - 1}, got {keys.min()}..'
                              f'{keys.max()}')
         times = np.asarray(times, dtype=self.first_entry.dtype)
@@ -159,19 +160,13 @@ class VisitCounter:
         if self.first_entry.dtype.kind == 'f' and not np.isfinite(times).all():
             raise ValueError('times must be finite')
         if robots.dtype.kind not in 'iu' or int(
-                robots.view(np.dtype(f'u{robots.itemsize}')).max()) >= self.robots:
+                robots.view(_UNSIGNED[robots.itemsize]).max()) >= self.robots:
             raise ValueError(f'robots must be integers in 0..{self.robots - 1}, got '
                              f'{robots.min()}..{robots.max()}')
         first = self.visits[keys] == 0
-        if count > 1 and first.any():
-            # Of the entries into cells not entered before, the first in the batch per cell:
-            # the cells' zero counts serve as scratch for each one's lowest (negative) position.
-            fresh = keys[first]
-            positions = np.flatnonzero(first) - count
-            np.minimum.at(self.visits, fresh, positions)
-            first[first] = self.visits[fresh] == positions
-            self.visits[fresh] = 0
         np.add.at(self.visits, keys, 1)
+        if count > 1 and first.any():
+            self._keep_first_of_repeats(keys, first)
         np.minimum.at(self.first_entry, keys, times)
         if robots.ndim == 0:
             self.robot_visits[robots] += count
@@ -180,6 +175,20 @@ class VisitCounter:
             np.add.at(self.robot_visits, robots, 1)
             np.add.at(self.robot_first_visits, robots[first], 1)
         return first
+
+    def _keep_first_of_repeats(self, keys: np.ndarray, first: np.ndarray) -> None:
+        """Clear `first` on all but the earliest entry of each new cell the batch enters twice."""
+        new_at = np.flatnonzero(first)
+        repeated = self.visits[keys[new_at]] > 1  # counted by now, so > 1: entered again
+        if not repeated.any():
+            return
+        at = new_at[repeated]
+        cells, counts = keys[at], self.visits[keys[at]]
+        # The cells' counts serve as scratch for each one's lowest (negative) batch position.
+        positions = at - keys.size
+        np.minimum.at(self.visits, cells, positions)
+        first[at] = self.visits[cells] == positions
+        self.visits[cells] = counts
 
     def reset(self, cells: CellIndex, robots: CellIndex) -> None:
         """
