@@ -31,8 +31,9 @@ that did not happen; ``+new_cell_reward`` for entering a cell no agent visited b
 Hilbert index before and after the step; `hilbert_shaping`). Start cells count as visited at
 step 0 (their reward zones are spent, without reward).
 
-**Visits** (DESIGN.md): each entry into a cell counts one visit; a start cell counts once; stay
-adds none. ``first_visit`` holds the step of a cell's first entry (0 for start cells, -1 never).
+**Visits** (docs/design.md), counted by one `core.visits.VisitCounter` (each env one of its robots):
+each entry into a cell counts one visit; a start cell counts once; stay adds none.
+`first_visit_times` gives the step of a cell's first entry (0 for start cells, -1 never).
 An episode terminates when every free cell is visited and is truncated at the horizon
 (default ``ceil(2 F / N)`` steps for F free cells, the evaluation horizon). Observations are
 laid out as `env.observation` describes; the curve-guided action is `planners.curve_guide`'s.
@@ -43,6 +44,7 @@ from typing import Optional
 
 from hilbert_coverage_ros.core import grid, map_files
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
+from hilbert_coverage_ros.core.visits import VisitCounter
 from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon, NUM_ACTIONS
 from hilbert_coverage_ros.env.layout import (AGENT_BIT, gather_window, MapLayout, REWARD_BIT,
                                              VISITED_BIT, window_offsets)
@@ -73,9 +75,9 @@ class CoverageCore:
     State is kept in flat arrays over all envs' padded grids (env b owns flat cells
     ``b * cells_per_env ... (b + 1) * cells_per_env``; the padding is ``view_size // 2`` cells of
     obstacle). Public arrays: ``pos`` (B * N,) flat cell of each agent (slot ``b * N + i``),
-    ``visits`` and ``first_visit`` (flat int32; see `visit_counts`, `first_visit_times`),
-    ``t`` (B,) steps taken, ``horizon``, ``free_count``, ``covered`` (cells visited),
-    ``done`` (B,) finished and frozen (only without auto-reset).
+    ``counter`` (the `VisitCounter` of all envs' cells, env b its robot b; see `visits`,
+    `visit_counts`, `first_visit_times`, `covered`, `total_visits`), ``t`` (B,) steps taken,
+    ``horizon``, ``free_count``, ``done`` (B,) finished and frozen (only without auto-reset).
 
     `step(actions)` takes (B, N) actions and returns ``(obs, rewards, terminated, truncated,
     info)``: obs (B, N, width) float32, rewards (B, N) float32, terminated / truncated (B,) bool.
@@ -132,8 +134,7 @@ class CoverageCore:
         self.deltas = _action_deltas(self.row)
         self.obstacle = np.ones(b * s, dtype=np.uint8)
         self.state = np.zeros(b * s, dtype=np.uint8)
-        self.visits = np.zeros(b * s, dtype=np.int32)
-        self.first_visit = np.full(b * s, -1, dtype=np.int32)
+        self.counter = VisitCounter(b * s, robots=b, time_dtype=np.int32)  # times in steps
         self.occupant = np.full(b * s, -1, dtype=np.int64)
         self.hindex = np.zeros(b * s, dtype=np.float32)
         self.component = np.zeros(b * s, dtype=np.int32)
@@ -141,8 +142,6 @@ class CoverageCore:
         self.t = np.zeros(b, dtype=np.int64)
         self.horizon = np.zeros(b, dtype=np.int64)
         self.free_count = np.zeros(b, dtype=np.int64)
-        self.covered = np.zeros(b, dtype=np.int64)
-        self.total_visits = np.zeros(b, dtype=np.int64)
         self.last_new = np.zeros(b, dtype=np.int64)  # step of the latest first entry
         self.episode_return = np.zeros(b, dtype=np.float64)
         self.done = np.zeros(b, dtype=bool)
@@ -173,8 +172,7 @@ class CoverageCore:
             cells = slice(b * s, (b + 1) * s)
             self.obstacle[cells] = layout.obstacle_pad
             self.state[cells] = layout.obstacle_pad | (layout.reward_pad * REWARD_BIT)
-            self.visits[cells] = 0
-            self.first_visit[cells] = -1
+            self.counter.reset(cells, b)
             self.occupant[cells] = -1
             self.hindex[cells] = layout.hindex_pad
             self.component[cells] = layout.component
@@ -196,12 +194,9 @@ class CoverageCore:
             self.pos[b * n:(b + 1) * n] = starts
             self.occupant[starts] = np.arange(b * n, (b + 1) * n)
             self.state[starts] = (self.state[starts] | AGENT_BIT | VISITED_BIT) & ~REWARD_BIT
-            self.visits[starts] = 1
-            self.first_visit[starts] = 0
+            self.counter.enter(starts, 0, b)  # start cells count once, at step 0
             self.free_count[b] = f
             self.horizon[b] = cfg.horizon or evaluation_horizon(f, n)
-            self.covered[b] = n
-            self.total_visits[b] = n
             self.last_new[b] = 0
             self.t[b] = 0
             self.episode_return[b] = 0.0
@@ -258,13 +253,12 @@ class CoverageCore:
         self.state[old] &= ~AGENT_BIT
         self.occupant[new] = movers
         self.state[new] = (before | AGENT_BIT | VISITED_BIT) & ~REWARD_BIT
-        self.visits[new] += 1
-        fresh = (before & VISITED_BIT) == 0
         zone = (before & REWARD_BIT) != 0
         active = ~self.done
         self.t += active
-        env_new = self.slot_env[movers[fresh]]
-        self.first_visit[new[fresh]] = self.t[env_new]
+        mover_env = self.slot_env[movers]
+        fresh = self.counter.enter(new, self.t[mover_env], mover_env)
+        env_new = mover_env[fresh]
         h_before = self.hindex[pos] if cfg.hilbert_shaping else None
         pos[movers] = new
         reward = np.full(b * n, -cfg.step_cost, dtype=np.float32)
@@ -277,8 +271,6 @@ class CoverageCore:
         if frozen:
             reward[self.done[self.slot_env]] = 0.0
         new_per_env = np.bincount(env_new, minlength=b)
-        self.covered += new_per_env
-        self.total_visits += np.bincount(self.slot_env[movers], minlength=b)
         self.last_new = np.where(new_per_env > 0, self.t, self.last_new)
         rewards = reward.reshape(b, n)
         self.episode_return += rewards.sum(axis=1)
@@ -352,13 +344,28 @@ class CoverageCore:
         grids = flat.reshape(self.num_envs, self.height + 2 * p, self.row)
         return grids[:, p:p + self.height, p:p + self.width]
 
+    @property
+    def visits(self) -> np.ndarray:
+        """Visits per flat cell, (B * cells_per_env,) int64 (the counter's)."""
+        return self.counter.visits
+
+    @property
+    def covered(self) -> np.ndarray:
+        """Cells visited per env, (B,) int64 (the counter's first entries of env b)."""
+        return self.counter.robot_first_visits
+
+    @property
+    def total_visits(self) -> np.ndarray:
+        """Visits per env, (B,) int64 (the counter's entries of env b)."""
+        return self.counter.robot_visits
+
     def visit_counts(self) -> np.ndarray:
-        """Visits per cell, (B, H, W) int32 (a view)."""
+        """Visits per cell, (B, H, W) int64 (a view)."""
         return self._unpad(self.visits)
 
     def first_visit_times(self) -> np.ndarray:
-        """Step of each cell's first entry, (B, H, W) int32, -1 never (a view)."""
-        return self._unpad(self.first_visit)
+        """Step of each cell's first entry, (B, H, W) int32, -1 never."""
+        return self._unpad(np.where(self.counter.visited, self.counter.first_entry, -1))
 
     def free_masks(self) -> np.ndarray:
         """Free cells of each env's current map, (B, H, W) bool."""
