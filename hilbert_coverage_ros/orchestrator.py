@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Start a simulated Spot swarm: every node of DESIGN.md's graph per robot, plus the monitor.
+Start a simulated Spot swarm: every node of docs/design.md's graph per robot, plus the monitor.
 
 `--runtime sim` runs them all on SimNodes in one process on a simulated clock (faster than real
 time) and records every topic to an MCAP bag; `--runtime ros` runs every node as its own rclpy

@@ -12,7 +12,7 @@
     map_yaml: ''                  # nav2 map_server YAML; '' generates the map below
     map_width_cells: 16
     map_height_cells: 16
-    map_obstacle_density: 0.1     # DESIGN.md: default maps have 10 % obstacles
+    map_obstacle_density: 0.1     # docs/design.md: default maps have 10 % obstacles
     map_reward_zones: 0
     map_seed: 0
     map_cell_size_m: 2.0          # m, a Spot-sized cell (the paper's hardware grid)

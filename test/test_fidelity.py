@@ -103,7 +103,7 @@ def test_unknown_message_type_on_odom_is_an_error(tmp_path, capsys, storage):
 
 
 def test_cli_json_table_and_plots(tmp_path, capsys):
-    """--json has DESIGN.md's keys, the default is a table, --plot writes PNGs."""
+    """--json has docs/design.md's keys, the default is a table, --plot writes PNGs."""
     free = np.ones((2, 2), bool)
     track = cell_path([(0, 0), (1, 0), (1, 1)], 10, 1.0)
     messages = [('/coverage/map', 0, occupancy(0, free, 1.0)),

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of metrics.py against the DESIGN.md definitions."""
+"""Tests of metrics.py against the docs/design.md definitions."""
 
 import math
 

@@ -18,7 +18,7 @@ Rosbag replay of a coverage run: path fidelity, coverage time and redundancy per
 
 One streaming pass over the needed topics in receive-time order (``bags.reader``), holding only
 per-robot accumulators, so memory does not grow with the bag. Robots are the namespaces with an
-``odom`` topic. Definitions (DESIGN.md):
+``odom`` topic. Definitions (docs/design.md):
 
 - plan in force: the latest ``waypoints`` of the robot received (bag timestamp) before a sample;
   samples before the first plan are skipped and counted (``samples_without_plan``);
@@ -263,7 +263,7 @@ class Analysis:
     visit_counts: Optional[np.ndarray] = None
 
     def as_dict(self) -> dict:
-        """Return the machine-readable result (the keys DESIGN.md fixes first)."""
+        """Return the machine-readable result (the keys docs/design.md fixes first)."""
         return _finite({'partial': self.partial, 'robots': self.robots, 'swarm': self.swarm,
                         'bag': self.bag, 'map_source': self.map_source,
                         'problems': self.problems})

@@ -54,7 +54,7 @@ def decode_coverage(grid: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CoverageStats:
-    """Swarm coverage at one instant (DESIGN.md definitions)."""
+    """Swarm coverage at one instant (docs/design.md definitions)."""
 
     coverage_ratio: float  # free cells visited at least once / free cells
     redundancy: float  # total visits / unique cells visited (0 before any visit)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Coverage metrics and the T_conv convergence criterion, exactly as DESIGN.md defines them.
+Coverage metrics and the T_conv convergence criterion, exactly as docs/design.md defines them.
 
 Grid metrics take ``[..., row, col]`` arrays and reduce the last two axes, so a batch of maps
 (B, H, W) gives (B,) results and a single map a float.

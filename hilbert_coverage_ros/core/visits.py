@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Visits as DESIGN.md defines them: which samples enter a cell (`entries`), and their counts.
+Visits as docs/design.md defines them: which samples enter a cell (`entries`), and their counts.
 
 A visit is an entry of an agent into a cell: its start cell counts once, staying adds none, and
 leaving the map or an obstacle into a free cell is an entry. Cells are flat ``[row, col]`` keys.

@@ -121,5 +121,5 @@ class EnvConfig:
 
 
 def evaluation_horizon(free_cells: int, num_agents: int) -> int:
-    """DESIGN.md's evaluation horizon: ceil(2 F / N) steps."""
+    """docs/design.md's evaluation horizon: ceil(2 F / N) steps."""
     return int(math.ceil(2 * int(free_cells) / int(num_agents)))

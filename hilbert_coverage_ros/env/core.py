@@ -31,9 +31,9 @@ that did not happen; ``+new_cell_reward`` for entering a cell no agent visited b
 Hilbert index before and after the step; `hilbert_shaping`). Start cells count as visited at
 step 0 (their reward zones are spent, without reward).
 
-**Visits** (DESIGN.md): each entry into a cell counts one visit; a start cell counts once; stay
-adds none. ``first_visit`` holds the step of a cell's first entry (0 for start cells, -1 never).
-An episode terminates when every free cell is visited and is truncated at the horizon
+**Visits** (docs/design.md): each entry into a cell counts one visit; a start cell counts
+once; stay adds none. ``first_visit`` holds the step of a cell's first entry (0 for start
+cells, -1 never). An episode terminates when every free cell is visited and is truncated at the horizon
 (default ``ceil(2 F / N)`` steps for F free cells, the evaluation horizon). Observations are
 laid out as `env.observation` describes; the curve-guided action is `planners.curve_guide`'s.
 """

@@ -15,8 +15,8 @@
 """
 Evaluation episodes on held-out maps for any team controller (a baseline or a policy's `act`).
 
-Protocol (DESIGN.md): K episodes per (method, grid, agents), one per held-out map, all K run as
-one batch; map k is ``grid.generate_map(G, G, obstacle_density, reward_zones,
+Protocol (docs/design.md): K episodes per (method, grid, agents), one per held-out map, all K run
+as one batch; map k is ``grid.generate_map(G, G, obstacle_density, reward_zones,
 seed=seed + 1000 + k)``, the same maps for every method and team size (training must keep its
 map seeds out of seed + 1000 ... seed + 1000 + K - 1, e.g. below 1000, to keep these held
 out). Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early
@@ -100,7 +100,7 @@ def _std(values: np.ndarray) -> float:
 
 
 def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int) -> dict:
-    """Return the DESIGN.md result dict (means over episodes, sample std) plus extras."""
+    """Return the docs/design.md result dict (means over episodes, sample std) plus extras."""
     result = {'method': method, 'agents': int(agents), 'grid': int(grid),
               'episodes': int(len(episodes['coverage_ratio']))}
     for key in ('coverage_ratio', 'redundancy', 'coverage_time', 'reward',

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Evaluate shipped policies and baselines on held-out maps (DESIGN.md's ``rl.evaluate`` CLI).
+Evaluate shipped policies and baselines on held-out maps (docs/design.md's ``rl.evaluate`` CLI).
 
 Example: ``python -m hilbert_coverage_ros.rl.evaluate --baseline all --agents 4,8,12,16
 --grid 32,64 --episodes 5 --seed 0 --json out/baselines.json --markdown out/baselines.md``.
@@ -150,21 +150,21 @@ def run(args: argparse.Namespace) -> dict:
 
 def add_reports(document: dict, args: argparse.Namespace) -> str:
     """Add T_conv of ``--runs`` to the document, write ``--plots``; return the Markdown."""
-    from hilbert_coverage_ros.rl import report
+    from hilbert_coverage_ros.rl import figures, report
     results = document['results']
     text = markdown_table(results) if results else ''
     runs = report.parse_runs(args.runs) if args.runs else {}
     if runs:
         document['t_conv'] = report.tconv_table(runs)
-        text += '\nT_conv (evaluation reward, DESIGN.md):\n\n' + report.tconv_markdown(
+        text += '\nT_conv (evaluation reward, docs/design.md):\n\n' + report.tconv_markdown(
             document['t_conv'])
     if args.plots:
         methods = list(dict.fromkeys(r['method'] for r in results))
         for grid in sorted({r['grid'] for r in results}):
-            report.plot_vs_agents(results, methods, grid,
-                                  args.plots / f'methods_vs_agents_{grid}.png')
+            figures.plot_vs_agents(results, methods, grid,
+                                   args.plots / f'methods_vs_agents_{grid}.png')
         if runs:
-            report.plot_learning_curves(runs, args.plots / 'learning_curves.png')
+            figures.plot_learning_curves(runs, args.plots / 'learning_curves.png')
     return text
 
 

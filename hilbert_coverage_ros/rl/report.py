@@ -88,7 +88,7 @@ def tconv_table(runs: dict, metric: str = 'reward') -> list:
     """
     One row per label: per-seed T_conv (steps) and the summary over seeds.
 
-    ``metric`` is the evaluation column the criterion watches: 'reward' (DESIGN.md) or
+    ``metric`` is the evaluation column the criterion watches: 'reward' (docs/design.md) or
     'coverage_ratio' (a bounded signal, reported as a supplement).
     """
     column = {'reward': 1, 'coverage_ratio': 2}
@@ -133,7 +133,7 @@ def load_results(paths: list) -> list:
     return results
 
 
-def _lookup(results: list, method: str, agents: int, grid: int) -> Optional[dict]:
+def lookup(results: list, method: str, agents: int, grid: int) -> Optional[dict]:
     for r in results:
         if r['method'] == method and r['agents'] == agents and r['grid'] == grid:
             return r
@@ -152,7 +152,7 @@ def paper_tables(results: list, methods: list, grid: int = 64) -> str:
         for method in methods:
             cells = []
             for i, n in enumerate(PAPER_AGENTS):
-                r = _lookup(results, method, n, grid)
+                r = lookup(results, method, n, grid)
                 ours = 'n/a' if r is None else f'{r[key]:.3f} ± {r[key + "_std"]:.3f}'
                 ref = paper.get(PAPER_NAME.get(method, ''), None)
                 cells.append(ours + ('' if ref is None else f' / {ref[i]:.3f}'))
@@ -281,114 +281,6 @@ def seeds_markdown(rows: list, comparisons: list) -> str:
     return '\n'.join(out)
 
 
-def plot_seed_summary(rows: list, path: Path, title: str) -> Path:
-    """Coverage ratio and redundancy vs agents per group: seed means with 95 % t-intervals."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(11, 4), dpi=100)
-    axes = fig.subplots(1, 2)
-    groups = list(dict.fromkeys(r['group'] for r in rows))
-    for ax, key in zip(axes, SEED_METRICS, strict=True):
-        for k, g in enumerate(groups):
-            mine = sorted((r for r in rows if r['group'] == g), key=lambda r: r['agents'])
-            x = np.array([r['agents'] for r in mine], dtype=float) + 0.15 * (k - len(groups) / 2)
-            y = np.array([r[key]['mean'] for r in mine])
-            half = np.array([0.0 if r[key]['ci_low'] is None else r[key]['mean']
-                             - r[key]['ci_low'] for r in mine])
-            n = max(r['n'] for r in mine)
-            seeds = f'{n} seed' + ('s' if n > 1 else '')
-            ax.errorbar(x, y, yerr=half, marker='o', capsize=3, label=f'{g} ({seeds})')
-        ax.set_xlabel('agents')
-        ax.set_ylabel(key.replace('_', ' '))
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(title + ' (mean over training seeds, 95 % t-interval)')
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    return path
-
-
-def plot_vs_agents(results: list, methods: list, grid: int, path: Path) -> Path:
-    """Reward, coverage ratio and redundancy vs agent count (the paper's figures)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(13, 4), dpi=100)
-    axes = fig.subplots(1, 3)
-    for ax, key, label in zip(axes, ('reward', 'coverage_ratio', 'redundancy'),
-                              ('episode reward (team, unshaped)', 'coverage ratio',
-                               'redundancy (visits / unique cell)'), strict=True):
-        for method in methods:
-            rows = sorted((r for r in results if r['method'] == method and r['grid'] == grid),
-                          key=lambda r: r['agents'])
-            if not rows:
-                continue
-            x = [r['agents'] for r in rows]
-            y = np.array([r[key] for r in rows])
-            err = np.array([r.get(key + '_std', 0.0) for r in rows])
-            ax.errorbar(x, y, yerr=err, marker='o', capsize=3, label=method)
-        ax.set_xlabel('agents')
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f'{grid}x{grid}, greedy policies, held-out maps (error bars: std over episodes)')
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    return path
-
-
-def plot_ablation(results: list, methods: list, grid: int, agents: int, path: Path) -> Path:
-    """Bars of coverage ratio and redundancy for the ablation variants."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib.figure import Figure
-    rows = [r for m in methods for r in [_lookup(results, m, agents, grid)] if r is not None]
-    fig = Figure(figsize=(11, 4), dpi=100)
-    axes = fig.subplots(1, 2)
-    names = [r['method'] for r in rows]
-    for ax, key in zip(axes, ('coverage_ratio', 'redundancy'), strict=True):
-        ax.bar(range(len(rows)), [r[key] for r in rows],
-               yerr=[r.get(key + '_std', 0.0) for r in rows], capsize=3)
-        ax.set_xticks(range(len(rows)), names, rotation=30, ha='right', fontsize=8)
-        ax.set_ylabel(key.replace('_', ' '))
-        ax.grid(axis='y', alpha=0.3)
-    fig.suptitle(f'Ablation, {agents} agents, {grid}x{grid}')
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    return path
-
-
-def plot_learning_curves(runs: dict, path: Path) -> Path:
-    """Plot evaluation coverage and reward vs training steps, mean (and range) over seeds."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(11, 4), dpi=100)
-    axes = fig.subplots(1, 2)
-    for label, paths in runs.items():
-        logs = [read_eval_log(p) for p in paths]
-        grid_steps = np.linspace(min(log[0][0] for log in logs),
-                                 min(log[0][-1] for log in logs), 30)
-        for ax, col in zip(axes, (2, 1), strict=True):
-            curves = np.array([np.interp(grid_steps, log[0], log[col]) for log in logs])
-            ax.plot(grid_steps, curves.mean(0), label=f'{label} ({len(logs)} seeds)')
-            ax.fill_between(grid_steps, curves.min(0), curves.max(0), alpha=0.15)
-    axes[0].set_ylabel('evaluation coverage ratio')
-    axes[1].set_ylabel('evaluation reward (team)')
-    for ax in axes:
-        ax.set_xlabel('training steps (agent-transitions)')
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    return path
-
-
 def build_parser() -> argparse.ArgumentParser:
     """Command-line interface."""
     p = OneLineErrorParser(prog='python -m hilbert_coverage_ros.rl.report',
@@ -426,6 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[list] = None) -> int:
     """CLI entry point; errors print one line to stderr and exit 2."""
+    from hilbert_coverage_ros.rl import figures  # matplotlib, only when a figure is drawn
+
     args = build_parser().parse_args(argv)
     try:
         if args.command == 'tconv':
@@ -447,7 +341,7 @@ def main(argv: Optional[list] = None) -> int:
             comparisons = compare_groups(rows, args.compare)
             text = seeds_markdown(rows, comparisons)
             if args.plot:
-                plot_seed_summary(rows, args.plot, args.title)
+                figures.plot_seed_summary(rows, args.plot, args.title)
             if args.markdown:
                 args.markdown.write_text(text, encoding='utf-8')
             if args.out_json:
@@ -457,14 +351,15 @@ def main(argv: Optional[list] = None) -> int:
             print(text, end='')
         else:
             results = load_results(args.json)
-            written = [plot_vs_agents(results, args.methods, args.grid,
-                                      args.out_dir / f'methods_vs_agents_{args.grid}.png')]
+            out = args.out_dir
+            written = [figures.plot_vs_agents(results, args.methods, args.grid,
+                                              out / f'methods_vs_agents_{args.grid}.png')]
             if args.ablation:
-                written.append(plot_ablation(results, args.ablation, args.grid, 8,
-                                             args.out_dir / f'ablation_8_agents_{args.grid}.png'))
+                written.append(figures.plot_ablation(results, args.ablation, args.grid, 8,
+                                                     out / f'ablation_8_agents_{args.grid}.png'))
             if args.run:
-                written.append(plot_learning_curves(parse_runs(args.run),
-                                                    args.out_dir / 'learning_curves.png'))
+                written.append(figures.plot_learning_curves(parse_runs(args.run),
+                                                            out / 'learning_curves.png'))
             print('\n'.join(str(w) for w in written))
     except (ValueError, OSError) as err:
         print(f'rl.report: error: {err}', file=sys.stderr)

@@ -18,7 +18,7 @@ Train DQN, H-DQN, PPO or H-PPO on the coverage environment and write ``policies/
 ``python -m hilbert_coverage_ros.rl.train --algo hppo --agents 8 --grid 64 --steps 300000
 --seed 1 --name hppo``. Steps are agent-transitions (``rl.vec.STEPS_DEFINITION``). Every
 ``--eval-interval`` steps the greedy policy is evaluated on held-out maps with the evaluation
-episode of DESIGN.md (horizon ceil(2 F / N)); results go to ``<log-dir>/eval.csv``, training
+episode of docs/design.md (horizon ceil(2 F / N)); results go to ``<log-dir>/eval.csv``, training
 statistics to ``<log-dir>/train.csv``, both also to TensorBoard, and a checkpoint (safetensors +
 JSON, no pickle) to ``<log-dir>/checkpoint.*`` for ``--resume``.
 

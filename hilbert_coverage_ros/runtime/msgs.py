@@ -64,7 +64,7 @@ FORCED_BACKEND = _forced_backend()
 # 'rosbags': typestore dataclasses; 'ros': rosidl-generated classes (select_backend switches).
 BACKEND = FORCED_BACKEND or 'rosbags'
 
-# Message types in the graph (DESIGN.md, "The graph"); the bag recorder accepts any type.
+# Message types in the graph (docs/design.md, "The graph"); the bag recorder accepts any type.
 GRAPH_TYPE_NAMES = (
     'nav_msgs/msg/Path',
     'nav_msgs/msg/Odometry',

@@ -15,9 +15,9 @@
 """
 The embedded runtime's node handle: rclpy's Node subset on a simulated clock, no ROS needed.
 
-`SimNode` offers what the nodes call on a node handle (runtime.node_handle.NodeHandle; DESIGN.md,
-"Two runtimes, one node code"), with its publishers, subscriptions and parameters; a
-runtime.sim_executor.SimExecutor runs it.
+`SimNode` offers what the nodes call on a node handle (runtime.node_handle.NodeHandle;
+docs/design.md, "Two runtimes, one node code"), with its publishers, subscriptions and
+parameters; a runtime.sim_executor.SimExecutor runs it.
 """
 
 import collections

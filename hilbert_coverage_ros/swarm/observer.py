@@ -128,7 +128,7 @@ class SwarmResult:
     extra: dict = field(default_factory=dict)  # runtime-specific keys added to the JSON
 
     def summary(self) -> dict:
-        """Return the JSON summary: DESIGN.md's keys, then the runtime's own."""
+        """Return the JSON summary: docs/design.md's keys, then the runtime's own."""
         return {**{key: getattr(self, key) for key in JSON_KEYS}, **self.extra}
 
 
