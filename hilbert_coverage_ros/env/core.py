@@ -33,9 +33,10 @@ step 0 (their reward zones are spent, without reward).
 
 **Visits** (docs/design.md): each entry into a cell counts one visit; a start cell counts
 once; stay adds none. ``first_visit`` holds the step of a cell's first entry (0 for start
-cells, -1 never). An episode terminates when every free cell is visited and is truncated at the horizon
-(default ``ceil(2 F / N)`` steps for F free cells, the evaluation horizon). Observations are
-laid out as `env.observation` describes; the curve-guided action is `planners.curve_guide`'s.
+cells, -1 never). An episode terminates when every free cell is visited and is truncated at
+the horizon (default ``ceil(2 F / N)`` steps for F free cells, the evaluation horizon).
+Observations are laid out as `env.observation` describes; the curve-guided action is
+`planners.curve_guide`'s.
 """
 
 from collections.abc import Sequence
