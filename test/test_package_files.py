@@ -109,3 +109,17 @@ def test_every_folder_of_modules_is_a_package_setup_installs():
     # find_packages skips a folder without __init__.py: it would import from a checkout only.
     folders = {path.parent for path in (ROOT / PACKAGE).rglob('*.py')}
     assert [f for f in folders if not (f / '__init__.py').is_file()] == []
+
+
+def test_the_readme_layout_table_names_every_module_in_its_folder_row():
+    readme = (ROOT / 'README.md').read_text(encoding='utf-8')
+    rows = {line.split('|')[1].strip().strip('`'): line.split('|')[2]
+            for line in readme.splitlines() if line.startswith(f'| `{PACKAGE}/')}
+    missing = []
+    for path in sorted((ROOT / PACKAGE).rglob('*.py')):
+        if path.name == '__init__.py':
+            continue
+        folder = path.parent.relative_to(ROOT).as_posix() + '/'
+        if f'`{path.stem}`' not in rows.get(folder, ''):
+            missing.append(path.relative_to(ROOT).as_posix())
+    assert missing == []
