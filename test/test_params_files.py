@@ -26,7 +26,7 @@ from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 import pytest
 
 PARAMS = Path(__file__).resolve().parent.parent / 'params'
-FILES = ('swarm.yaml', 'spot_5x5.yaml')
+FILES = tuple(sorted(path.name for path in PARAMS.glob('*.yaml')))  # every shipped file
 # (node fully qualified name, parameters dataclass, node class) of every node of the graph
 NODES = tuple(
     (f'{robot_namespace(0)}/{exe}' if exe in graph.ROBOT_EXECUTABLES else f'/{exe}',
