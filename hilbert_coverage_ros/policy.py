@@ -92,14 +92,6 @@ class Policy:
         """Return the policy name from its metadata."""
         return self.metadata['name']
 
-    def check_observation_spec(self, spec: dict) -> None:
-        """Raise ValueError unless an environment's observation spec matches the policy's."""
-        mine = self.observation_spec
-        for key in OBSERVATION_KEYS:
-            if spec.get(key) != mine[key]:
-                raise ValueError(f'policy {self.name!r}: observation {key} {spec.get(key)!r} '
-                                 f'does not match the trained {mine[key]!r}')
-
     def logits(self, observations: np.ndarray) -> np.ndarray:
         """Return action scores ``(B, num_actions)``; the argmax is the greedy action."""
         obs = np.asarray(observations, dtype=np.float32)

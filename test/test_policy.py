@@ -128,9 +128,6 @@ def test_observation_of_wrong_width_or_layout_is_refused(tmp_path):
     policy = load_policy(tmp_path / 'tiny')
     with pytest.raises(ValueError, match=r'shape \(B, 101\)'):
         policy.act(np.zeros((2, 100), np.float32))
-    with pytest.raises(ValueError, match='features'):
-        policy.check_observation_spec(dict(OBS, features=[]))
-    policy.check_observation_spec(dict(OBS))
 
 
 def test_missing_policy_names_the_search_path(tmp_path, monkeypatch):

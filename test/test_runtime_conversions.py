@@ -44,7 +44,8 @@ def test_path_roundtrip_through_cdr(points, stamp):
 
 def test_path_headings_point_along_the_path():
     msg = conversions.path_from_points(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]]))
-    np.testing.assert_allclose(conversions.thetas_from_path(msg), [0.0, math.pi / 2, math.pi / 2])
+    yaws = [conversions.quaternion_to_yaw(p.pose.orientation) for p in msg.poses]
+    np.testing.assert_allclose(yaws, [0.0, math.pi / 2, math.pi / 2])
 
 
 def test_non_finite_values_are_refused_both_ways():

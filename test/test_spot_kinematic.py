@@ -111,7 +111,7 @@ def test_keep_out_zone_stops_the_base_before_entry():
     _run(spot, 2.5)
     # A zone appears across the path once the base is at speed.
     zone = KeepOutZone.rectangle(5.0, 0.0, 6.0, 2.0)
-    spot.set_keep_out_zones([zone])
+    spot.zones = (zone,)
     truth, _ = _run(spot, 8.0)
     assert (truth[:, 0] < 5.0).all()
     assert not zone.contains(truth[:, :2]).any()
@@ -150,9 +150,9 @@ def test_refuses_a_command_whose_approach_crosses_a_zone_and_never_enters_it():
     assert np.allclose(truth[:, :2], [1.0, 1.0])
     # Whatever slips through (here the zone appears after the command), the base stops at the
     # boundary: its ground truth never enters.
-    spot.set_keep_out_zones([])
+    spot.zones = ()
     assert spot.send_se2_trajectory(np.array([[0.0, 9.0, 1.0, 0.0]]), spot.now, 'odom').accepted
-    spot.set_keep_out_zones([zone])
+    spot.zones = (zone,)
     truth, _ = _run(spot, 10.0)
     assert not zone.contains(truth[:, :2]).any() and truth[:, 0].max() > 3.0
     assert spot.robot_state().safety_stop

@@ -80,19 +80,19 @@ def test_zone_validation():
 
 def test_watchdog_odometry_and_setpoints():
     dog = safety.Watchdog(setpoint_timeout_s=0.5, odom_timeout_s=0.2)
-    assert dog.should_stop(0.0) and 'odometry' in dog.reason(0.0)
+    assert dog.reason(0.0) is not None and 'odometry' in dog.reason(0.0)
     dog.feed_odometry(1.0)
-    assert not dog.should_stop(1.1)  # no setpoint yet: nothing to stop
-    assert dog.should_stop(1.3) and 'odometry stale' in dog.reason(1.3)
+    assert dog.reason(1.1) is None  # no setpoint yet: nothing to stop
+    assert dog.reason(1.3) is not None and 'odometry stale' in dog.reason(1.3)
     dog.feed_odometry(1.3)
     dog.feed_setpoints(1.3, end_time=5.0)  # a trajectory running until t = 5 s
     for now in np.arange(1.3, 5.4, 0.1):
         dog.feed_odometry(now)
-        assert not dog.should_stop(now)
+        assert dog.reason(now) is None
     dog.feed_odometry(5.6)
-    assert dog.should_stop(5.6) and 'setpoints stale' in dog.reason(5.6)
+    assert dog.reason(5.6) is not None and 'setpoints stale' in dog.reason(5.6)
     dog.feed_setpoints(5.6)
-    assert not dog.should_stop(5.7)
+    assert dog.reason(5.7) is None
     with pytest.raises(ValueError, match='odom_timeout_s'):
         safety.Watchdog(1.0, 0.0)
 

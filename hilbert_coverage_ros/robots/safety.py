@@ -360,7 +360,3 @@ class Watchdog:
                 or ros_now - self._setpoint_ros_until > self.setpoint_timeout_s):
             return f'setpoints stale for {now - self._setpoint_until:.2f} s'
         return None
-
-    def should_stop(self, now: float) -> bool:
-        """Return whether the robot must stop at ``now``."""
-        return self.reason(now) is not None

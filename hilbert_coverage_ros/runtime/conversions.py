@@ -151,11 +151,6 @@ def stamped_points_from_path(msg: Any) -> tuple[np.ndarray, np.ndarray]:
     return pts, stamps
 
 
-def thetas_from_path(msg: Any) -> np.ndarray:
-    """Return the yaw (rad) of every pose of a nav_msgs/Path."""
-    return np.array([quaternion_to_yaw(p.pose.orientation) for p in msg.poses], dtype=np.float64)
-
-
 class Odom2D(NamedTuple):
     """Planar state read from nav_msgs/Odometry (twist in the child frame, as nav_msgs says)."""
 

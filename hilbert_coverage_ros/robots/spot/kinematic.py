@@ -208,10 +208,6 @@ class KinematicSpot:
         """Return the true world-frame velocity (vx, vy, omega)."""
         return self._vel.copy()
 
-    def set_keep_out_zones(self, zones: Sequence[safety.KeepOutZone]) -> None:
-        """Replace the keep-out zones (they apply from the next step)."""
-        self.zones = tuple(zones)
-
     def step(self, dt: float = 0.02) -> None:
         """Advance the model by ``dt`` seconds of the caller's clock."""
         if not (math.isfinite(dt) and dt > 0):
