@@ -42,7 +42,7 @@ from typing import Optional
 from hilbert_coverage_ros.bags import decode
 from hilbert_coverage_ros.bags.reader import BagError, BagStream
 from hilbert_coverage_ros.bags.tracks import Trace, Track
-from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import grid, metrics, visits
 from hilbert_coverage_ros.graph import MAP_TOPIC
 import numpy as np
 
@@ -54,40 +54,23 @@ FLUSH_SAMPLES = 4096  # samples buffered per track before the vectorised update
 TRACE_PLANS = 256  # most plans kept per robot for plots
 
 
-# --- visit counting: kept together, so that one shared counter can take its place -----------
+# --- visit counting: core.visits counts, core.metrics gives the figures ----------------------
 
 class _Coverage:
-    """Visits (entries into cells) over a grid, per cell for the swarm."""
+    """Visits (entries into cells, `core.visits`) of all robots over a grid, for the swarm."""
 
     def __init__(self, world: grid.GridMap) -> None:
         self.world = world
-        self.free = world.free_mask.ravel()
-        cells = self.free.size
-        self.first_entry_ns = np.full(cells, np.iinfo(np.int64).max, np.int64)
-        self.visits = np.zeros(cells, np.int64)
+        self.counter = visits.VisitCounter(world.free_mask.size, time_dtype=np.int64)
+
+    def figures(self, start_ns: Optional[int]) -> dict:
+        """Return the swarm's coverage figures, its coverage time counted from start_ns."""
+        return _visit_figures(self.counter, self.world.free_mask, start_ns)
 
     def cell_keys(self, xy: np.ndarray) -> np.ndarray:
-        """Flat [row, col] index of the free cell under each point, -1 outside or on obstacles."""
+        """Flat [row, col] key of the free cell under each point, NO_CELL outside or blocked."""
         cells = grid.point_to_cell(xy, self.world.resolution, self.world.origin)
-        inside = ((cells[:, 0] >= 0) & (cells[:, 0] < self.world.width)
-                  & (cells[:, 1] >= 0) & (cells[:, 1] < self.world.height))
-        keys = np.where(inside, cells[:, 1] * self.world.width + cells[:, 0], -1)
-        keys[inside] = np.where(self.free[keys[inside]], keys[inside], -1)
-        return keys
-
-    def summary(self, start_ns: int) -> dict:
-        """Return the swarm's coverage figures, its coverage time counted from start_ns."""
-        entered = self.first_entry_ns[self.visits > 0]
-        unique = int(len(entered))
-        visits = int(self.visits.sum())
-        free = int(self.free.sum())
-        return {
-            'coverage_ratio': unique / free if free else None,
-            'redundancy': visits / unique if unique else None,
-            'revisits_per_cell': (visits - unique) / unique if unique else None,
-            'coverage_time_s': _seconds(int(entered.max()), start_ns) if unique else None,
-            'visits': visits, 'unique_cells': unique,
-        }
+        return visits.cell_keys(cells, self.world.free_mask)
 
 
 class _RobotVisits:
@@ -95,42 +78,45 @@ class _RobotVisits:
 
     def __init__(self, coverage: _Coverage) -> None:
         self.coverage = coverage
-        self.previous_key = -2  # no sample yet (-1: outside the free cells)
-        self.visits = 0
-        self.visited = np.zeros(coverage.free.size, bool)
-        self.last_first_entry_ns: Optional[int] = None
+        self.counter = visits.VisitCounter(coverage.counter.cells, time_dtype=np.int64)
+        self.last_key = visits.NO_CELL
 
     def count(self, xy: np.ndarray, stamps: np.ndarray) -> None:
         """Count the entries of the next samples (positions xy, header stamps in ns)."""
         keys = self.coverage.cell_keys(xy)
-        previous = np.concatenate([[self.previous_key], keys[:-1]])
-        entries = np.flatnonzero((keys != previous) & (keys >= 0))
-        self.previous_key = int(keys[-1])
-        coverage = self.coverage
-        for i in entries:
-            key, stamp = int(keys[i]), int(stamps[i])
-            self.visits += 1
-            coverage.visits[key] += 1
-            if not self.visited[key]:
-                self.visited[key] = True
-                self.last_first_entry_ns = stamp
-            if stamp < coverage.first_entry_ns[key]:
-                coverage.first_entry_ns[key] = stamp
+        entering, self.last_key = visits.entries(keys, self.last_key)
+        keys, stamps = keys[entering], stamps[entering]
+        self.counter.enter(keys, stamps)
+        self.coverage.counter.enter(keys, stamps)
+
+    def figures(self, start_ns: Optional[int]) -> dict:
+        """Return the robot's coverage figures, its coverage time counted from start_ns."""
+        return _visit_figures(self.counter, self.coverage.world.free_mask, start_ns)
 
 
-def _robot_visit_summary(counted: Optional[_RobotVisits], first_ns: Optional[int]) -> dict:
-    """Return one robot's coverage figures (None where there is no map or no sample)."""
-    unique = int(counted.visited.sum()) if counted is not None else 0
-    free = int(counted.coverage.free.sum()) if counted is not None else 0
-    covered = counted is not None and first_ns is not None
-    return {
-        'coverage_time_s': _seconds(counted.last_first_entry_ns, first_ns) if covered else None,
-        'coverage_ratio': unique / free if covered and free else None,
-        'redundancy': counted.visits / unique if unique else None,
-        'revisits_per_cell': (counted.visits - unique) / unique if unique else None,
-        'visits': counted.visits if counted is not None else 0,
-        'unique_cells': unique,
-    }
+def _visit_figures(counter: Optional[visits.VisitCounter] = None,
+                   free_mask: Optional[np.ndarray] = None, start_ns: Optional[int] = None) -> dict:
+    """
+    Return the coverage figures of `counter`'s visits (`core.metrics`), time from start_ns.
+
+    None where undefined: no map (counter None), no sample (start_ns None), nothing visited.
+    """
+    unique = counter.unique if counter is not None else 0
+    out = {'coverage_ratio': None, 'redundancy': None, 'revisits_per_cell': None,
+           'coverage_time_s': None, 'visits': counter.total if counter is not None else 0,
+           'unique_cells': unique}
+    if counter is None or start_ns is None:
+        return out
+    counts = counter.visits.reshape(free_mask.shape)
+    if free_mask.any():
+        out['coverage_ratio'] = float(metrics.coverage_ratio(counts, free_mask))
+    if unique:
+        # Times from the start as exact integers first: float64 ns since 1970 would round.
+        since_ns = np.where(counts > 0, counter.first_entry.reshape(counts.shape) - start_ns, -1)
+        out.update({'redundancy': float(metrics.redundancy(counts)),
+                    'revisits_per_cell': float(metrics.revisits_per_unique_cell(counts)),
+                    'coverage_time_s': float(metrics.coverage_time(since_ns)) * 1e-9})
+    return out
 
 
 # --- per robot ---------------------------------------------------------------------------------
@@ -192,7 +178,7 @@ class _Robot:
         self.flush()
         out = self.odom.summary('')
         out['odom_samples'] = out.pop('samples')
-        out.update(_robot_visit_summary(self.cells, self.first_ns))
+        out.update(_visit_figures() if self.cells is None else self.cells.figures(self.first_ns))
         out.update({
             'path_length_m': self.path_length,
             'duration_s': _seconds(self.last_ns, self.first_ns),
@@ -375,7 +361,7 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
                            r.plan_trace) for r in with_odom.values()}
     return Analysis(bag=str(bag), partial=bool(problems), problems=problems, robots=summaries,
                     swarm=swarm, map_source=map_source, world=world, traces=traces,
-                    visit_counts=None if coverage is None else coverage.visits.copy())
+                    visit_counts=None if coverage is None else coverage.counter.visits.copy())
 
 
 def natural_key(name: str) -> list:
@@ -385,19 +371,16 @@ def natural_key(name: str) -> list:
 
 def _swarm_summary(robots: list, coverage: Optional[_Coverage]) -> dict:
     scored = sum(r.odom.scored for r in robots)
-    out = {
+    starts = [r.first_ns for r in robots if r.first_ns is not None]
+    return {
         'robots': len(robots),
         'mean_lateral_deviation_m':
             sum(r.odom.deviation_sum for r in robots) / scored if scored else None,
         'max_lateral_deviation_m': max(r.odom.deviation_max for r in robots) if scored else None,
-        'coverage_ratio': None, 'redundancy': None, 'revisits_per_cell': None,
-        'coverage_time_s': None, 'visits': 0, 'unique_cells': 0,
-        'free_cells': None if coverage is None else int(coverage.free.sum()),
+        **(_visit_figures() if coverage is None else
+           coverage.figures(min(starts) if starts else None)),
+        'free_cells': None if coverage is None else int(coverage.world.free_mask.sum()),
     }
-    starts = [r.first_ns for r in robots if r.first_ns is not None]
-    if coverage is not None and starts:
-        out.update(coverage.summary(min(starts)))
-    return out
 
 
 def ground_truth_tracks(bag: str) -> dict:
