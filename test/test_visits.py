@@ -77,6 +77,24 @@ def test_batched_counting_matches_the_per_sample_loop(samples, cuts):
 
 
 @settings(max_examples=100, deadline=None)
+@given(samples=samples_strategy, cuts=st.lists(st.integers(0, 60), max_size=6))
+def test_entries_in_time_order_give_the_same_counts_without_the_minimum(samples, cuts):
+    """in_time_order and check=False, the env's settings, change no figure for ordered times."""
+    keys = np.array([key for _, key, _ in samples if key >= 0], dtype=np.int64)
+    robots = np.array([robot for robot, key, _ in samples if key >= 0], dtype=np.int64)
+    times = np.sort(np.array([time for _, key, time in samples if key >= 0]))
+    general, ordered = VisitCounter(CELLS, ROBOTS), VisitCounter(CELLS, ROBOTS,
+                                                                 in_time_order=True)
+    bounds = sorted({0, len(keys), *(c for c in cuts if c < len(keys))})
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        flags = general.enter(keys[lo:hi], times[lo:hi], robots[lo:hi])
+        assert ordered.enter(keys[lo:hi], times[lo:hi], robots[lo:hi],
+                             check=False).tolist() == flags.tolist()
+    for name in ('visits', 'first_entry', 'robot_visits', 'robot_first_visits'):
+        assert getattr(ordered, name).tolist() == getattr(general, name).tolist()
+
+
+@settings(max_examples=100, deadline=None)
 @given(keys=st.lists(st.integers(NO_CELL, CELLS - 1), max_size=40),
        last=st.integers(NO_CELL, CELLS - 1))
 def test_each_change_into_a_free_cell_is_one_entry(keys, last):

@@ -91,10 +91,14 @@ class VisitCounter:
         the `first_entry` of a cell never entered: +inf, or the largest integer of the dtype.
 
     A "robot" is whatever the totals are kept for (the env counts each of its envs as one).
+    With `in_time_order`, the caller promises that each cell's entries are counted in time order
+    (none earlier than one counted before it since the cell's reset, as in the env's steps): a
+    cell's first entry is then its earliest, and only first entries write `first_entry`.
 
     """
 
-    def __init__(self, cells: int, robots: int = 1, time_dtype=np.float64) -> None:
+    def __init__(self, cells: int, robots: int = 1, time_dtype=np.float64,
+                 in_time_order: bool = False) -> None:
         """Count visits to `cells` flat cells by `robots` robots, times in `time_dtype`."""
         if isinstance(cells, bool) or int(cells) != cells or cells < 1:
             raise ValueError(f'cells must be an integer >= 1, got {cells!r}')
@@ -104,6 +108,7 @@ class VisitCounter:
         if dtype.kind not in 'iuf':
             raise ValueError(f'time_dtype must be a numeric dtype, got {dtype}')
         self.never = np.inf if dtype.kind == 'f' else np.iinfo(dtype).max
+        self.in_time_order = bool(in_time_order)
         self.visits = np.zeros(int(cells), dtype=np.int64)
         self.first_entry = np.full(int(cells), self.never, dtype=dtype)
         self.robot_visits = np.zeros(int(robots), dtype=np.int64)
@@ -134,19 +139,45 @@ class VisitCounter:
         """Return the bool ``(cells,)`` mask of cells entered at least once."""
         return self.visits > 0
 
-    def enter(self, keys: np.ndarray, times, robots=0) -> np.ndarray:
+    def enter(self, keys: np.ndarray, times, robots=0, check: bool = True) -> np.ndarray:
         """
         Count entries into cells `keys` at `times` by `robots`; return the first-entry flags.
 
         `keys` (K,) are flat cells (see `entries` for which samples enter), `times` and `robots`
         scalars or (K,). A key may repeat; the first-entry flag (K,) bool is set on the entry
         into a cell not entered before that comes first in the batch, and a cell's first-entry
-        time is its earliest entry time, whatever order the batches come in.
+        time is its earliest entry time, whatever order the batches come in. ``check=False``
+        skips the argument checks, for a caller whose arguments are valid by construction (the
+        env's step: in-range int64 arrays, times of the counter's dtype); bad ones then count
+        wrong.
         """
-        keys = _check_keys(keys)
+        keys = _check_keys(keys) if check else keys
         count = keys.size
         if count == 0:
             return np.zeros(0, dtype=bool)
+        if check:
+            times, robots = self._check_batch(keys, times, robots)
+        first = self.visits[keys] == 0
+        np.add.at(self.visits, keys, 1)
+        fresh = keys[first]
+        # Each new cell now counts its entries in the batch: more entries than cells, a repeat.
+        if fresh.size > 1 and int(self.visits[fresh].sum()) > fresh.size:
+            self._keep_first_of_repeats(keys, first)
+            fresh = keys[first]
+        if self.in_time_order:
+            self.first_entry[fresh] = times[first] if np.ndim(times) else times
+        else:
+            np.minimum.at(self.first_entry, keys, times)
+        if np.ndim(robots) == 0:
+            self.robot_visits[robots] += count
+            self.robot_first_visits[robots] += np.count_nonzero(first)
+        else:
+            np.add.at(self.robot_visits, robots, 1)
+            np.add.at(self.robot_first_visits, robots[first], 1)
+        return first
+
+    def _check_batch(self, keys: np.ndarray, times, robots) -> tuple:
+        """Return `times` and `robots` as arrays; raise ValueError naming a bad argument."""
         # One reduction checks both bounds: negative keys wrap to huge unsigned ones.
         if int(keys.view(_UNSIGNED[keys.itemsize]).max()) >= self.cells:
             raise ValueError(f'keys must be in 0..{self.cells - 1}, got {keys.min()}..'
@@ -163,26 +194,12 @@ class VisitCounter:
                 robots.view(_UNSIGNED[robots.itemsize]).max()) >= self.robots:
             raise ValueError(f'robots must be integers in 0..{self.robots - 1}, got '
                              f'{robots.min()}..{robots.max()}')
-        first = self.visits[keys] == 0
-        np.add.at(self.visits, keys, 1)
-        if count > 1 and first.any():
-            self._keep_first_of_repeats(keys, first)
-        np.minimum.at(self.first_entry, keys, times)
-        if robots.ndim == 0:
-            self.robot_visits[robots] += count
-            self.robot_first_visits[robots] += np.count_nonzero(first)
-        else:
-            np.add.at(self.robot_visits, robots, 1)
-            np.add.at(self.robot_first_visits, robots[first], 1)
-        return first
+        return times, robots
 
     def _keep_first_of_repeats(self, keys: np.ndarray, first: np.ndarray) -> None:
         """Clear `first` on all but the earliest entry of each new cell the batch enters twice."""
         new_at = np.flatnonzero(first)
-        repeated = self.visits[keys[new_at]] > 1  # counted by now, so > 1: entered again
-        if not repeated.any():
-            return
-        at = new_at[repeated]
+        at = new_at[self.visits[keys[new_at]] > 1]
         cells, counts = keys[at], self.visits[keys[at]]
         # The cells' counts serve as scratch for each one's lowest (negative) batch position.
         positions = at - keys.size

@@ -134,7 +134,8 @@ class CoverageCore:
         self.deltas = _action_deltas(self.row)
         self.obstacle = np.ones(b * s, dtype=np.uint8)
         self.state = np.zeros(b * s, dtype=np.uint8)
-        self.counter = VisitCounter(b * s, robots=b, time_dtype=np.int32)  # times in steps
+        self.counter = VisitCounter(b * s, robots=b, time_dtype=np.int64,  # times in steps
+                                    in_time_order=True)
         self.occupant = np.full(b * s, -1, dtype=np.int64)
         self.hindex = np.zeros(b * s, dtype=np.float32)
         self.component = np.zeros(b * s, dtype=np.int32)
@@ -257,8 +258,8 @@ class CoverageCore:
         active = ~self.done
         self.t += active
         mover_env = self.slot_env[movers]
-        fresh = self.counter.enter(new, self.t[mover_env], mover_env)
-        env_new = mover_env[fresh]
+        covered_before = self.covered.copy()
+        fresh = self.counter.enter(new, self.t[mover_env], mover_env, check=False)
         h_before = self.hindex[pos] if cfg.hilbert_shaping else None
         pos[movers] = new
         reward = np.full(b * n, -cfg.step_cost, dtype=np.float32)
@@ -270,8 +271,7 @@ class CoverageCore:
                                       cfg.shaping_alpha)
         if frozen:
             reward[self.done[self.slot_env]] = 0.0
-        new_per_env = np.bincount(env_new, minlength=b)
-        self.last_new = np.where(new_per_env > 0, self.t, self.last_new)
+        self.last_new = np.where(self.covered > covered_before, self.t, self.last_new)
         rewards = reward.reshape(b, n)
         self.episode_return += rewards.sum(axis=1)
         terminated = active & (self.covered == self.free_count)
@@ -364,7 +364,7 @@ class CoverageCore:
         return self._unpad(self.visits)
 
     def first_visit_times(self) -> np.ndarray:
-        """Step of each cell's first entry, (B, H, W) int32, -1 never."""
+        """Step of each cell's first entry, (B, H, W) int64, -1 never."""
         return self._unpad(np.where(self.counter.visited, self.counter.first_entry, -1))
 
     def free_masks(self) -> np.ndarray:
