@@ -62,3 +62,14 @@ def test_odometry_fast_path_rejects_bad_bytes():
     for bad in (raw[:30], b'\x07\x07' + raw[2:], raw[:12] + b'\xff\xff\xff\x7f' + raw[16:]):
         with pytest.raises(ValueError):
             decode.odometry_xy(bad)
+
+
+def test_header_stamps_outside_the_int64_range_are_refused():
+    """The receive time stands in for bytes that are not CDR; no stamp may leave 0..2**63-1."""
+    raw = bytes(TS.serialize_cdr(odom(3 * NS + 4, 0.0, 0.0), 'nav_msgs/msg/Odometry'))
+    assert decode.header_stamp_ns(raw, 99) == 3 * NS + 4
+    assert decode.header_stamp_ns(b'\xff' * 20, 2**63 - 1) == decode.MAX_STAMP_NS
+    for raw, default in ((b'\xff' * 20, 2**63), (b'', -1),
+                         (TS.serialize_cdr(odom(-NS, 0.0, 0.0), 'nav_msgs/msg/Odometry'), 0)):
+        with pytest.raises(ValueError, match='stamp'):
+            decode.header_stamp_ns(bytes(raw), default)

@@ -15,9 +15,11 @@
 
 """Tests of reading bags, and of salvaging damaged MCAP files with the mcap package."""
 
+import json
 from pathlib import Path
 
-from bag_messages import CUSTOM_DEF, line_run, long_bag, odom, TS, write_bag
+from bag_messages import CUSTOM_DEF, DT, line_run, long_bag, NS, odom, TS, write_bag
+from hilbert_coverage_ros import fidelity
 from hilbert_coverage_ros.bags import analysis
 from hilbert_coverage_ros.bags.reader import BagError, BagStream
 from mcap.writer import CompressionType, Writer
@@ -29,17 +31,20 @@ ODOMETRY = 'nav_msgs/msg/Odometry'
 COMPRESSIONS = [CompressionType.NONE, CompressionType.ZSTD, CompressionType.LZ4]
 
 
-def write_mcap(bag: Path, stamps: list, compression, chunk_size: int = 1 << 20) -> list:
+def write_mcap(bag: Path, stamps: list, compression, chunk_size: int = 1 << 20,
+               damaged: tuple = ()) -> list:
     """
     Write odometry on /robot_0/odom at the given receive times (ns) to bag/run.mcap.
 
     The file is written by the mcap package as rosbag2 would (no metadata.yaml beside it, so
     reading it salvages); return the (topic, msgtype, time_ns, raw) messages in writing order.
+    `damaged` adds (receive time, raw bytes) messages after them.
     """
     bag.mkdir()
     messages = [('/robot_0/odom', ODOMETRY, t,
                  bytes(TS.serialize_cdr(odom(t, 0.01 * i, 0.0), ODOMETRY)))
                 for i, t in enumerate(stamps)]
+    messages += [('/robot_0/odom', ODOMETRY, t, raw) for t, raw in damaged]
     with (bag / 'run.mcap').open('wb') as stream:
         writer = Writer(stream, chunk_size=chunk_size, compression=compression)
         writer.start(profile='ros2', library='test')
@@ -142,3 +147,21 @@ def test_a_salvaged_odom_topic_of_another_type_is_an_error(tmp_path):
     (bag / 'metadata.yaml').unlink()
     with pytest.raises(BagError, match='acme_msgs/msg/Blob'):
         analysis.analyse(str(bag))
+
+
+def test_stamps_out_of_the_int64_range_are_skipped_as_undecodable(tmp_path, capsys):
+    """
+    A damaged message with a receive time of 2**63 ns or more gives a partial result.
+
+    Its bytes are not CDR, so the receive time stands for its stamp; that and a negative header
+    stamp are counted as undecodable messages; the CLI prints its result and one warning line.
+    """
+    negative = bytes(TS.serialize_cdr(odom(-5 * NS, 1.0, 0.0), ODOMETRY))
+    write_mcap(tmp_path / 'bag', list(range(DT, 51 * DT, DT)), CompressionType.NONE,
+               damaged=((2**63 + 5, b'\xff' * 30), (2**64 - 1, b'\x00\x01'), (52 * DT, negative)))
+    assert fidelity.main([str(tmp_path / 'bag'), '--json']) == 0
+    out, err = capsys.readouterr()
+    doc = json.loads(out)
+    assert doc['partial'] and doc['robots']['robot_0']['odom_samples'] == 50
+    assert doc['problems'][-1] == '/robot_0/odom: 3 undecodable message(s) skipped'
+    assert err.count('\n') == 1 and err.startswith('fidelity: warning: partial result')

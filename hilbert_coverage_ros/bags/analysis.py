@@ -334,8 +334,13 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
                 corrupt[topic] = corrupt.get(topic, 0) + 1
             continue
         track = state.odom if role == 'odom' else state.truth
+        try:
+            stamp_ns = decode.header_stamp_ns(raw, stamp)
+        except ValueError:
+            track.undecodable += 1
+            continue
         track.raws.append(raw)
-        track.stamps.append(decode.header_stamp_ns(raw, stamp))
+        track.stamps.append(stamp_ns)
         if len(track.stamps) >= flush_at:
             state.flush()
 
@@ -388,13 +393,17 @@ def ground_truth_tracks(bag: str) -> dict:
     Return {robot namespace: (t (N,) s, xy (N, 2) m)} of every `<ns>/ground_truth` in a bag.
 
     Times are the messages' header stamps (sim time), sorted; for keep_apart.min_pairwise_distance.
+    Undecodable messages are skipped.
     """
     samples: dict = {}
     stream = BagStream(Path(bag))
     for topic, _, time_ns, raw in stream.messages(
             lambda topic, _: topic.endswith('/ground_truth')):
-        samples.setdefault(topic.rpartition('/')[0], []).append(
-            (decode.header_stamp_ns(raw, time_ns) * 1e-9, *decode.odometry_xy(raw)))
+        try:
+            sample = (decode.header_stamp_ns(raw, time_ns) * 1e-9, *decode.odometry_xy(raw))
+        except ValueError:
+            continue
+        samples.setdefault(topic.rpartition('/')[0], []).append(sample)
     tracks = {}
     for namespace, rows in sorted(samples.items(), key=lambda kv: natural_key(kv[0])):
         arr = np.array(sorted(rows), dtype=np.float64).reshape(-1, 3)

@@ -27,6 +27,7 @@ ODOMETRY = 'nav_msgs/msg/Odometry'
 PATH = 'nav_msgs/msg/Path'
 OCCUPANCY_GRID = 'nav_msgs/msg/OccupancyGrid'
 MAX_COORDINATE_M = 1.0e7  # a decoded position farther out than this is corrupt data
+MAX_STAMP_NS = 2**63 - 1  # times are int64 ns; a ROS time is never negative
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _U32 = {True: struct.Struct('<I').unpack_from, False: struct.Struct('>I').unpack_from}
@@ -54,11 +55,20 @@ _STAMP = {True: struct.Struct('<iI').unpack_from, False: struct.Struct('>iI').un
 
 
 def header_stamp_ns(raw: bytes, default: int) -> int:
-    """Return the header stamp (ns) of a CDR message that starts with a std_msgs/Header."""
+    """
+    Return the header stamp (ns) of a CDR message that starts with a std_msgs/Header.
+
+    `default` (the receive time) stands for the stamp of bytes that are not CDR. Raises
+    ValueError for a stamp outside 0..MAX_STAMP_NS (corrupt data, like a huge receive time).
+    """
     if len(raw) < 12 or raw[0] != 0 or raw[1] > 1:
-        return default
-    sec, nanosec = _STAMP[raw[1] == 1](raw, 4)
-    return sec * 1_000_000_000 + nanosec
+        stamp = default
+    else:
+        sec, nanosec = _STAMP[raw[1] == 1](raw, 4)
+        stamp = sec * 1_000_000_000 + nanosec
+    if not 0 <= stamp <= MAX_STAMP_NS:
+        raise ValueError(f'stamp: {stamp} ns is outside 0..{MAX_STAMP_NS}')
+    return stamp
 
 
 def odometry_xy(raw: bytes) -> tuple:
