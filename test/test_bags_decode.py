@@ -15,7 +15,10 @@
 
 """Tests of the CDR decoding of odometry positions against the rosbags typestore."""
 
-from bag_messages import NS, odom, TS
+import math
+import struct
+
+from bag_messages import NS, occupancy, odom, plan, TS
 from hilbert_coverage_ros.bags import decode
 from hypothesis import example, given, settings, strategies as st
 import numpy as np
@@ -73,3 +76,22 @@ def test_header_stamps_outside_the_int64_range_are_refused():
                          (TS.serialize_cdr(odom(-NS, 0.0, 0.0), 'nav_msgs/msg/Odometry'), 0)):
         with pytest.raises(ValueError, match='stamp'):
             decode.header_stamp_ns(bytes(raw), default)
+
+
+def test_damaged_plans_and_maps_raise_value_error_only():
+    """What the typestore cannot read (SerdeError, struct and UTF-8 errors) is a ValueError."""
+    path = bytes(TS.serialize_cdr(plan(NS, [(0.0, 0.0), (1.0, 2.0)]), decode.PATH))
+    grid_msg = bytes(TS.serialize_cdr(occupancy(NS, np.ones((2, 3), bool), 0.5, (12.25, 0.0)),
+                                      decode.OCCUPANCY_GRID))
+    assert decode.path_points(path).tolist() == [[0.0, 0.0], [1.0, 2.0]]
+    assert decode.map_from_occupancy(grid_msg).free_mask.shape == (2, 3)
+    frame_at = path.index(b'map')
+    bad_text = path[:frame_at] + b'\xff\xfe\xfd' + path[frame_at + 3:]
+    origin_at = grid_msg.index(struct.pack('<d', 12.25))
+    nan_origin = grid_msg[:origin_at] + struct.pack('<d', math.nan) + grid_msg[origin_at + 8:]
+    for decoder, raw in ((decode.path_points, b'\x00\x07' + path[2:]),
+                         (decode.path_points, bad_text), (decode.path_points, path[:30]),
+                         (decode.map_from_occupancy, grid_msg[:40]),
+                         (decode.map_from_occupancy, nan_origin)):
+        with pytest.raises(ValueError):
+            decoder(raw)

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 import re
-import struct
 from typing import Optional
 
 from hilbert_coverage_ros.bags import decode
@@ -274,7 +273,7 @@ def _bag_map(path: Path) -> Optional[grid.GridMap]:
                 lambda t, m: t == MAP_TOPIC and m == decode.OCCUPANCY_GRID):
             try:
                 return decode.map_from_occupancy(raw)
-            except (ValueError, KeyError, IndexError, struct.error):
+            except ValueError:
                 continue
     except BagError:  # unreadable: the main pass reports it
         return None
@@ -330,7 +329,7 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
         if role == 'waypoints':
             try:
                 state.add_plan(decode.path_points(raw))
-            except (ValueError, KeyError, IndexError, struct.error, UnicodeDecodeError):
+            except ValueError:
                 corrupt[topic] = corrupt.get(topic, 0) + 1
             continue
         track = state.odom if role == 'odom' else state.truth

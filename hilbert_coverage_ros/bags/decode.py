@@ -16,11 +16,13 @@
 """Decoding of the CDR fields the analysis reads: odometry positions, stamps, plans and maps."""
 
 from collections.abc import Iterator
+import math
 import struct
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import OBSTACLE
 import numpy as np
+from rosbags.serde import SerdeError
 from rosbags.typesys import get_typestore, Stores
 
 ODOMETRY = 'nav_msgs/msg/Odometry'
@@ -119,9 +121,17 @@ def odometry_xy_batch(raws: list) -> tuple:
     return xy[kept], kept
 
 
+def _deserialize(raw: bytes, msgtype: str):
+    """Deserialise CDR bytes with the typestore; raise ValueError for damaged bytes."""
+    try:
+        return _TYPESTORE.deserialize_cdr(raw, msgtype)
+    except (SerdeError, struct.error, UnicodeDecodeError, IndexError, KeyError) as err:
+        raise ValueError(f'{msgtype}: undecodable message: {err}') from None
+
+
 def path_points(raw: bytes) -> np.ndarray:
-    """Positions (M, 2) of the poses of a CDR-serialised nav_msgs/Path."""
-    msg = _TYPESTORE.deserialize_cdr(raw, PATH)
+    """Positions (M, 2) of the poses of a CDR-serialised nav_msgs/Path (ValueError if bad)."""
+    msg = _deserialize(raw, PATH)
     points = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], np.float64)
     points = points.reshape(-1, 2)
     if not (np.abs(points) <= MAX_COORDINATE_M).all():
@@ -143,13 +153,16 @@ def free_mask_from_occupancy(data: np.ndarray, width: int, height: int) -> np.nd
 
 
 def map_from_occupancy(raw: bytes) -> grid.GridMap:
-    """Grid geometry and free cells of a CDR-serialised nav_msgs/OccupancyGrid."""
-    msg = _TYPESTORE.deserialize_cdr(raw, OCCUPANCY_GRID)
+    """Grid geometry and free cells of a CDR nav_msgs/OccupancyGrid (ValueError if bad)."""
+    msg = _deserialize(raw, OCCUPANCY_GRID)
     info = msg.info
-    if not info.resolution > 0.0:
+    if not 0.0 < info.resolution < math.inf:
         raise ValueError(f'map: resolution must be positive, got {info.resolution}')
-    if abs(info.origin.orientation.z) > 1e-9:
+    if not abs(info.origin.orientation.z) <= 1e-9:
         raise ValueError(f'map: origin must not be rotated, got {info.origin.orientation}')
+    if not (abs(info.origin.position.x) <= MAX_COORDINATE_M
+            and abs(info.origin.position.y) <= MAX_COORDINATE_M):
+        raise ValueError(f'map: implausible origin {info.origin.position}')
     free = free_mask_from_occupancy(msg.data, int(info.width), int(info.height))
     return grid.GridMap(free_mask=free, reward_mask=np.zeros_like(free),
                         resolution=float(info.resolution),
