@@ -85,8 +85,8 @@ class _RobotVisits:
         keys = self.coverage.cell_keys(xy)
         entering, self.last_key = visits.entries(keys, self.last_key)
         keys, stamps = keys[entering], stamps[entering]
-        self.counter.enter(keys, stamps)
         self.coverage.counter.enter(keys, stamps)
+        self.counter.enter(keys, stamps, check=False)  # checked by the swarm's counter
 
     def figures(self, start_ns: Optional[int]) -> dict:
         """Return the robot's coverage figures, its coverage time counted from start_ns."""

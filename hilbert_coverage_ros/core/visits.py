@@ -46,7 +46,8 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
                          f'dtype {cells.dtype}')
     height, width = free.shape
     x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
-    inside = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    # Unsigned views check both bounds at once: negative coordinates wrap to huge ones.
+    inside = (x.view(np.uint64) < width) & (y.view(np.uint64) < height)
     flat = np.where(inside, y * width + x, 0)
     return np.where(inside & free.ravel()[flat], flat, NO_CELL)
 
