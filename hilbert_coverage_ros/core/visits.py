@@ -26,6 +26,7 @@ import numpy as np
 NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot not seen yet
 
 CellIndex = Union[int, slice, np.ndarray]
+_UNSIGNED = {size: np.dtype(f'u{size}') for size in (1, 2, 4, 8)}  # key width -> view
 
 
 def _check_keys(keys) -> np.ndarray:
@@ -45,7 +46,8 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
                          f'dtype {cells.dtype}')
     height, width = free.shape
     x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
-    inside = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    # Unsigned views check both bounds at once: negative coordinates wrap to huge ones.
+    inside = (x.view(np.uint64) < width) & (y.view(np.uint64) < height)
     flat = np.where(inside, y * width + x, 0)
     return np.where(inside & free.ravel()[flat], flat, NO_CELL)
 
@@ -90,10 +92,14 @@ class VisitCounter:
         the `first_entry` of a cell never entered: +inf, or the largest integer of the dtype.
 
     A "robot" is whatever the totals are kept for (the env counts each of its envs as one).
+    With `in_time_order`, the caller promises that each cell's entries are counted in time order
+    (none earlier than one counted before it since the cell's reset, as in the env's steps): a
+    cell's first entry is then its earliest, and only first entries write `first_entry`.
 
     """
 
-    def __init__(self, cells: int, robots: int = 1, time_dtype=np.float64) -> None:
+    def __init__(self, cells: int, robots: int = 1, time_dtype=np.float64,
+                 in_time_order: bool = False) -> None:
         """Count visits to `cells` flat cells by `robots` robots, times in `time_dtype`."""
         if isinstance(cells, bool) or int(cells) != cells or cells < 1:
             raise ValueError(f'cells must be an integer >= 1, got {cells!r}')
@@ -103,6 +109,7 @@ class VisitCounter:
         if dtype.kind not in 'iuf':
             raise ValueError(f'time_dtype must be a numeric dtype, got {dtype}')
         self.never = np.inf if dtype.kind == 'f' else np.iinfo(dtype).max
+        self.in_time_order = bool(in_time_order)
         self.visits = np.zeros(int(cells), dtype=np.int64)
         self.first_entry = np.full(int(cells), self.never, dtype=dtype)
         self.robot_visits = np.zeros(int(robots), dtype=np.int64)
@@ -133,21 +140,47 @@ class VisitCounter:
         """Return the bool ``(cells,)`` mask of cells entered at least once."""
         return self.visits > 0
 
-    def enter(self, keys: np.ndarray, times, robots=0) -> np.ndarray:
+    def enter(self, keys: np.ndarray, times, robots=0, check: bool = True) -> np.ndarray:
         """
         Count entries into cells `keys` at `times` by `robots`; return the first-entry flags.
 
         `keys` (K,) are flat cells (see `entries` for which samples enter), `times` and `robots`
         scalars or (K,). A key may repeat; the first-entry flag (K,) bool is set on the entry
         into a cell not entered before that comes first in the batch, and a cell's first-entry
-        time is its earliest entry time, whatever order the batches come in.
+        time is its earliest entry time, whatever order the batches come in. ``check=False``
+        skips the argument checks, for a caller whose arguments are valid by construction (the
+        env's step: in-range int64 arrays, times of the counter's dtype); bad ones then count
+        wrong.
         """
-        keys = _check_keys(keys)
+        keys = _check_keys(keys) if check else keys
         count = keys.size
         if count == 0:
             return np.zeros(0, dtype=bool)
+        if check:
+            times, robots = self._check_batch(keys, times, robots)
+        first = self.visits[keys] == 0
+        np.add.at(self.visits, keys, 1)
+        fresh = keys[first]
+        # Each new cell now counts its entries in the batch: more entries than cells, a repeat.
+        if fresh.size > 1 and int(self.visits[fresh].sum()) > fresh.size:
+            self._keep_first_of_repeats(keys, first)
+            fresh = keys[first]
+        if self.in_time_order:
+            self.first_entry[fresh] = times[first] if np.ndim(times) else times
+        else:
+            np.minimum.at(self.first_entry, keys, times)
+        if np.ndim(robots) == 0:
+            self.robot_visits[robots] += count
+            self.robot_first_visits[robots] += np.count_nonzero(first)
+        else:
+            np.add.at(self.robot_visits, robots, 1)
+            np.add.at(self.robot_first_visits, robots[first], 1)
+        return first
+
+    def _check_batch(self, keys: np.ndarray, times, robots) -> tuple:
+        """Return `times` and `robots` as arrays; raise ValueError naming a bad argument."""
         # One reduction checks both bounds: negative keys wrap to huge unsigned ones.
-        if int(keys.view(np.dtype(f'u{keys.itemsize}')).max()) >= self.cells:
+        if int(keys.view(_UNSIGNED[keys.itemsize]).max()) >= self.cells:
             raise ValueError(f'keys must be in 0..{self.cells - 1}, got {keys.min()}..'
                              f'{keys.max()}')
         times = np.asarray(times, dtype=self.first_entry.dtype)
@@ -159,27 +192,21 @@ class VisitCounter:
         if self.first_entry.dtype.kind == 'f' and not np.isfinite(times).all():
             raise ValueError('times must be finite')
         if robots.dtype.kind not in 'iu' or int(
-                robots.view(np.dtype(f'u{robots.itemsize}')).max()) >= self.robots:
+                robots.view(_UNSIGNED[robots.itemsize]).max()) >= self.robots:
             raise ValueError(f'robots must be integers in 0..{self.robots - 1}, got '
                              f'{robots.min()}..{robots.max()}')
-        first = self.visits[keys] == 0
-        if count > 1 and first.any():
-            # Of the entries into cells not entered before, the first in the batch per cell:
-            # the cells' zero counts serve as scratch for each one's lowest (negative) position.
-            fresh = keys[first]
-            positions = np.flatnonzero(first) - count
-            np.minimum.at(self.visits, fresh, positions)
-            first[first] = self.visits[fresh] == positions
-            self.visits[fresh] = 0
-        np.add.at(self.visits, keys, 1)
-        np.minimum.at(self.first_entry, keys, times)
-        if robots.ndim == 0:
-            self.robot_visits[robots] += count
-            self.robot_first_visits[robots] += np.count_nonzero(first)
-        else:
-            np.add.at(self.robot_visits, robots, 1)
-            np.add.at(self.robot_first_visits, robots[first], 1)
-        return first
+        return times, robots
+
+    def _keep_first_of_repeats(self, keys: np.ndarray, first: np.ndarray) -> None:
+        """Clear `first` on all but the earliest entry of each new cell the batch enters twice."""
+        new_at = np.flatnonzero(first)
+        at = new_at[self.visits[keys[new_at]] > 1]
+        cells, counts = keys[at], self.visits[keys[at]]
+        # The cells' counts serve as scratch for each one's lowest (negative) batch position.
+        positions = at - keys.size
+        np.minimum.at(self.visits, cells, positions)
+        first[at] = self.visits[cells] == positions
+        self.visits[cells] = counts
 
     def reset(self, cells: CellIndex, robots: CellIndex) -> None:
         """
