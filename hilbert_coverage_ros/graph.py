@@ -121,6 +121,11 @@ TOPICS = {
 }
 
 
+# `--hosts`: the per-robot topics the base station records besides the swarm's own (the plans and
+# the status); everything else a robot publishes stays on its host, in its own bag.
+BASE_RECORDED_ROBOT_TOPICS = (STATUS_TOPIC, WAYPOINTS_TOPIC)
+
+
 def robot_namespace(index: int) -> str:
     """Return the namespace of robot `index` ('/robot_0')."""
     return f'/robot_{index}'

@@ -118,7 +118,7 @@ def test_bad_odometry_is_rejected_and_not_counted():
     nan.pose.pose.position.y = float('nan')
     graph.odom[0].publish(nan)
     graph.executor.spin_for(0.5)
-    warnings = graph.warnings()
+    warnings = [w for w in graph.warnings() if 'unreachable' not in w]  # no odometry came
     assert len(warnings) == 3 and all(w.startswith('/robot_0/odom: rejected') for w in warnings)
     assert graph.swarm_values()['unique_cells'] == '0'
 
@@ -159,3 +159,32 @@ def test_main_runs_the_node_under_rclpy(run_main):
     calls, code = run_main(node_module)
     assert calls == [(node_module.CoverageMonitorNode, 'coverage_monitor')]
     assert code == 2
+
+
+def test_a_silent_robot_is_marked_unreachable_then_back_then_lost_with_the_cells_it_leaves():
+    graph = Graph(unreachable_after_s=1.0, lost_after_s=3.0)
+
+    def robot(index):
+        statuses = conversions.statuses_from_diagnostic_array(graph.stats[-1])
+        return next(s for s in statuses if s['name'] == f'coverage/robot_{index}')
+
+    for _ in range(8):  # both robots report for 1.6 s
+        graph.at(0, 0.0, 1.0)
+        graph.at(1, 2.0, 1.0)
+    assert robot(0)['values']['reachability'] == 'reachable' and robot(0)['level'] == 0
+    for _ in range(16):  # robot 0's link is cut: only robot 1 reports
+        graph.at(1, 2.0, 1.0)
+    assert robot(0)['values']['reachability'] == 'unreachable' and robot(0)['level'] == 1
+    assert float(robot(0)['values']['odom_age_s']) > 1.0
+    assert graph.swarm_values()['unreachable_robots'] == '1'
+    assert robot(1)['values']['reachability'] == 'reachable'
+    graph.at(0, 0.0, 1.0)  # back
+    graph.executor.spin_for(0.5)
+    assert robot(0)['values']['reachability'] == 'reachable'
+    assert graph.swarm_values()['unreachable_robots'] == '0'
+    for _ in range(40):  # robot 0's host dies: 4 s of silence
+        graph.at(1, 2.0, 1.0)
+    lost = robot(0)
+    assert lost['values']['reachability'] == 'lost' and lost['level'] == 2
+    assert lost['values']['cells_left_when_lost'] == '4'  # 6 free cells, 2 visited
+    assert graph.logged('WARNING', 'robot_0 lost, 4 free cells left to the others')

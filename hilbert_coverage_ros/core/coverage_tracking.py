@@ -147,3 +147,18 @@ class CoverageTracker:
     def coverage_grid(self) -> np.ndarray:
         """Coverage-map values, int8 [row, col] (see encode_coverage)."""
         return encode_coverage(self.free_mask, self.visited)
+
+
+# What the monitor knows of a robot's link from its odometry's age (`--hosts`, docs/reliability.md).
+REACHABLE = 'reachable'
+UNREACHABLE = 'unreachable'  # no odometry for unreachable_after_s: a cut link, a stalled host
+LOST = 'lost'  # none for lost_after_s: its remaining cells are the others' to cover
+
+
+def reachability(odom_age_s: float, unreachable_after_s: float, lost_after_s: float) -> str:
+    """Return REACHABLE, UNREACHABLE or LOST for the age of a robot's latest odometry."""
+    if odom_age_s > lost_after_s:
+        return LOST
+    if odom_age_s > unreachable_after_s:
+        return UNREACHABLE
+    return REACHABLE

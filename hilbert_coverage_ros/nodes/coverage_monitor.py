@@ -33,7 +33,8 @@ import sys
 from typing import Any
 
 from hilbert_coverage_ros.core import grid
-from hilbert_coverage_ros.core.coverage_tracking import CoverageStats, CoverageTracker
+from hilbert_coverage_ros.core.coverage_tracking import (
+    CoverageStats, CoverageTracker, LOST, REACHABLE, reachability)
 from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
@@ -59,10 +60,30 @@ class CoverageMonitorParams(MapParams):
     map_frame: str = param('map', 'frame of the published coverage map')
     poses_period_s: float = param(0.2, "s, period of /swarm/poses (every robot's latest pose)",
                                   lo=MIN_TIME_S, hi=MAX_TIME_S)
+    unreachable_after_s: float = param(
+        2.0, 's without odometry from a robot before /coverage/stats marks it unreachable',
+        lo=MIN_TIME_S, hi=MAX_TIME_S)
+    lost_after_s: float = param(
+        30.0, 's without odometry before a robot is marked lost (its cells left to the others)',
+        lo=MIN_TIME_S, hi=MAX_TIME_S)
 
 
-def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str) -> list:
-    """Return the DiagnosticStatus dicts of /coverage/stats: the swarm, then one per robot."""
+@dataclass(frozen=True)
+class RobotLink:
+    """What the monitor knows of one robot's link (core.coverage_tracking.reachability)."""
+
+    state: str
+    odom_age_s: float
+    cells_left_when_lost: int = -1  # free cells unvisited when it was marked lost (-1: never)
+
+
+def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str,
+                   links: list) -> list:
+    """
+    Return the DiagnosticStatus dicts of /coverage/stats: the swarm, then one per robot.
+
+    A robot's level is OK while reachable, WARN when unreachable, ERROR when lost.
+    """
     swarm = {
         'name': 'coverage', 'level': 'OK', 'hardware_id': map_name,
         'message': 'covered' if stats.covered else f'{stats.coverage_ratio:.1%} covered',
@@ -72,12 +93,21 @@ def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str) -> li
             'coverage_time_s': float(stats.coverage_time_s),
             'covered': 'true' if stats.covered else 'false', 'visits': stats.visits,
             'unique_cells': stats.unique_cells, 'free_cells': stats.free_cells,
-            'robots': len(robot_names)}}
-    robots = [{'name': f'coverage/{name}', 'level': 'OK', 'hardware_id': name,
-               'message': f'{first} cells first visited',
-               'values': {'cells_first_visited': first, 'visits': visits}}
-              for name, first, visits in zip(robot_names, stats.robot_first_visits,
-                                             stats.robot_visits, strict=True)]
+            'robots': len(robot_names),
+            'unreachable_robots': sum(link.state != REACHABLE for link in links)}}
+    robots = []
+    for name, first, visits, link in zip(robot_names, stats.robot_first_visits,
+                                         stats.robot_visits, links, strict=True):
+        values = {'cells_first_visited': first, 'visits': visits, 'reachability': link.state,
+                  'odom_age_s': round(link.odom_age_s, 3)}
+        message = f'{first} cells first visited'
+        if link.state != REACHABLE:
+            message += f'; {link.state}: no odometry for {link.odom_age_s:.1f} s'
+        if link.cells_left_when_lost >= 0:
+            values['cells_left_when_lost'] = link.cells_left_when_lost
+        robots.append({'name': f'coverage/{name}', 'hardware_id': name, 'message': message,
+                       'level': {REACHABLE: 'OK', LOST: 'ERROR'}.get(link.state, 'WARN'),
+                       'values': values})
     return [swarm] + robots
 
 
@@ -103,6 +133,7 @@ class CoverageMonitorNode:
         self.poses_pub = node.create_publisher(msgs.Path, SWARM_POSES_TOPIC, qos.STREAM)
         node.create_timer(p.poses_period_s, guarded(node, 'poses', self.publish_poses))
         self.announced_covered = False
+        self.links = [RobotLink(REACHABLE, 0.0)] * p.robots
 
     def _odom_callback(self, robot: int):
         def on_odom(msg: Any) -> None:
@@ -138,13 +169,32 @@ class CoverageMonitorNode:
             self.tracker.coverage_grid(), self.map.resolution, self.map.origin,
             frame_id=self.params.map_frame, stamp_ns=now))
         stats = self.tracker.stats()
+        self.update_links(now, stats)
         self.stats_pub.publish(conversions.diagnostic_array(
-            stats_statuses(stats, self.robot_names, self.params.map_yaml or 'generated'), now))
+            stats_statuses(stats, self.robot_names, self.params.map_yaml or 'generated',
+                           self.links), now))
         if stats.covered and not self.announced_covered:
             self.announced_covered = True
             self.node.get_logger().info(
                 f'covered all {stats.free_cells} free cells in {stats.coverage_time_s:.1f} s, '
                 f'redundancy {stats.redundancy:.3f}')
+
+
+    def update_links(self, now: int, stats: CoverageStats) -> None:
+        """Mark each robot reachable, unreachable or lost by its odometry's age; log changes."""
+        p = self.params
+        for robot, (_, _, _, stamp) in enumerate(self.poses):
+            age = max(0.0, (now - stamp) / NS_PER_S)
+            state = reachability(age, p.unreachable_after_s, p.lost_after_s)
+            before = self.links[robot]
+            left = before.cells_left_when_lost
+            if state == LOST and before.state != LOST:
+                left = stats.free_cells - stats.unique_cells
+            self.links[robot] = RobotLink(state, age, left)
+            if state != before.state:
+                more = (f', {left} free cells left to the others' if state == LOST
+                        else f' (no odometry for {age:.1f} s)' if state != REACHABLE else '')
+                self.node.get_logger().warning(f'{self.robot_names[robot]} {state}{more}')
 
 
 def main() -> None:

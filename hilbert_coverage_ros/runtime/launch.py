@@ -42,10 +42,11 @@ EXECUTORS = ('single', 'events')
 
 @dataclass(frozen=True)
 class ProcessSpec:
-    """One child process: a name for messages and its command line."""
+    """One child process: a name for messages, its command line, whether it reads a pipe."""
 
     name: str
     argv: tuple
+    stdin_pipe: bool = False  # its stdin is a pipe from this process (else inherited)
 
 
 @dataclass
@@ -129,8 +130,9 @@ def start_children(plan: Sequence[ProcessSpec], env: Optional[dict] = None) -> l
     children = []
     try:
         for spec in plan:
-            children.append(Child(spec, subprocess.Popen(list(spec.argv), env=env,
-                                                         start_new_session=True)))
+            children.append(Child(spec, subprocess.Popen(
+                list(spec.argv), env=env, start_new_session=True,
+                stdin=subprocess.PIPE if spec.stdin_pipe else None)))
     except OSError:
         stop_children(children)
         raise

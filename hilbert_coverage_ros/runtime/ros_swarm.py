@@ -75,9 +75,13 @@ class SimClockPublisher:
 
     def advance(self) -> None:
         """Step the clock once and publish it."""
-        self.now_ns += self.step_ns
+        self.publish(self.now_ns + self.step_ns)
+
+    def publish(self, now_ns: int) -> None:
+        """Set the clock to now_ns and publish it (a step when it follows another clock)."""
+        self.now_ns = now_ns
         self.steps += 1
-        self._pub.publish(self._cls(clock=conversions.time_msg(self.now_ns)))
+        self._pub.publish(self._cls(clock=conversions.time_msg(now_ns)))
 
 
 @dataclass
@@ -137,13 +141,14 @@ def wait_for_graph(session: 'RosSession', children: Sequence[Child],
 
 def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimClockPublisher,
                 lagging: Callable[[int], Optional[str]], covered: Callable[[], bool],
-                max_sim_time_s: float, settings: ClockSettings,
-                stop: 'StopRequest') -> RunOutcome:
+                max_sim_time_s: float, settings: ClockSettings, stop: 'StopRequest',
+                on_step: Optional[Callable[[int], None]] = None) -> RunOutcome:
     """
     Advance the sim clock at settings.rate until covered, the time limit, a death or a signal.
 
     lagging(t_ns) names a robot whose latest odometry is older than t_ns (the clock then
-    waits for it), or returns None.
+    waits for it), or returns None. on_step(now_ns), if given, runs after every step (the
+    hosts runtime passes each step on to the robots' hosts and makes its faults on time).
     """
     period = clock.step_ns * 1e-9 / settings.rate
     max_ns = int(round(max_sim_time_s * 1e9))
@@ -156,6 +161,8 @@ def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimCloc
             if behind is None:
                 clock.advance()
                 last_advance = now
+                if on_step is not None:
+                    on_step(clock.now_ns)
             elif now - last_advance > settings.stall_timeout_s:
                 return RunOutcome(3, f'{behind}: no odometry for {settings.stall_timeout_s:.0f}'
                                   ' s of wall time: the clock could not advance')

@@ -65,8 +65,13 @@ class RobotTrack:
 class SwarmObserver:
     """Watches /coverage/stats, /coverage/map and each robot's ground truth for the summary."""
 
-    def __init__(self, node: Any, robots: int) -> None:
-        """Subscribe on `node` (a SimNode in '/')."""
+    def __init__(self, node: Any, robots: int, track_robots: bool = True) -> None:
+        """
+        Subscribe on `node` (a SimNode in '/').
+
+        track_robots=False leaves the robots' topics alone (`--hosts`: their tracks come from
+        their own hosts, nothing of the observer's crosses a robot's link).
+        """
         self.node = node
         self.swarm: dict = {}
         self.per_robot: dict = {}
@@ -76,7 +81,7 @@ class SwarmObserver:
         self.odom_tracks = [RobotTrack() for _ in range(robots)]  # what the robot believes
         node.create_subscription(msgs.DiagnosticArray, STATS_TOPIC, self.on_stats, qos.STREAM)
         node.create_subscription(msgs.OccupancyGrid, MAP_TOPIC, self.on_map, qos.LATCHED)
-        for i in range(robots):
+        for i in range(robots if track_robots else 0):
             node.create_subscription(msgs.Odometry, f'{robot_namespace(i)}/{GROUND_TRUTH_TOPIC}',
                                      self._track(self.tracks[i]), qos.SENSOR)
             node.create_subscription(msgs.Odometry, f'{robot_namespace(i)}/{ODOM_TOPIC}',

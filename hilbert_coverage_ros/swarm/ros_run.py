@@ -20,6 +20,7 @@ records the bag. It plans the child processes, waits until the graph is discover
 clock (runtime.ros_swarm) and stops every child in graph.STOP_WAVES order on every way out.
 """
 
+from collections.abc import Callable, Sequence
 import os
 from pathlib import Path
 import tempfile
@@ -75,32 +76,44 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
     return plan
 
 
-def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str]) -> Any:
+def missing_from_graph(session: Any, config: SwarmConfig, recorders: dict,
+                       clock_of: Callable[[str], str] = lambda _node: CLOCK_TOPIC,
+                       also: Sequence[tuple] = ()) -> Any:
     """
     Return a function naming the first node or endpoint not yet discovered (None: ready).
 
-    Ready: every node of the graph subscribed to /clock, every publisher and subscription of
-    the graph's topics in place (a node makes them after its start-up work: a planner loads
-    its policy), and the recorder (if any) subscribed to every topic.
+    Ready: every node of the graph subscribed to its clock (clock_of(fqn)), every publisher
+    and subscription of the graph's topics in place (a node makes them after its start-up
+    work: a planner loads its policy), each recorder ({fqn: topics, None for every topic})
+    subscribed to its topics, and each (topic, publisher fqn) of `also` published.
     """
     nodes = graph.node_names(config.robots)
     edges = graph.edges(config.robots)
 
     def missing() -> Optional[str]:
         found = session.node_names()
-        absent = [n for n in nodes + ([recorder] if recorder else []) if n not in found]
+        wanted = nodes + list(recorders) + [publisher for _, publisher in also]
+        absent = [n for n in wanted if n not in found]
         if absent:
             more = f' and {len(absent) - 1} more' if len(absent) > 1 else ''
             return f'node {absent[0]}{more}'
-        clock_subscribers = session.subscriber_nodes(CLOCK_TOPIC)
+        clock_subscribers: dict = {}
         for node in nodes:
-            if node not in clock_subscribers:
-                return f'{node} on {CLOCK_TOPIC}'
+            topic = clock_of(node)
+            if topic not in clock_subscribers:
+                clock_subscribers[topic] = session.subscriber_nodes(topic)
+            if node not in clock_subscribers[topic]:
+                return f'{node} on {topic}'
+        for topic, publisher in also:
+            if publisher not in session.publisher_nodes(topic):
+                return f'{publisher} publishing {topic}'
         for topic, publisher, subscribers in edges:
             if publisher not in session.publisher_nodes(topic):
                 return f'{publisher} publishing {topic}'
             readers = session.subscriber_nodes(topic)
-            for node in subscribers + ((recorder,) if recorder else ()):
+            recording = tuple(r for r, topics in recorders.items()
+                              if topics is None or topic in topics)
+            for node in subscribers + recording:
                 if node not in readers:
                     return f'{node} on {topic}'
         return None
@@ -139,9 +152,10 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
             env = launch.child_environment()
             env[launch.EXECUTOR_ENV] = executor
             children = launch.start_children(plan, env=env)
-            outcome = wait_for_graph(session, children,
-                                     missing_from_graph(session, config, recorder), settings,
-                                     stop)
+            outcome = wait_for_graph(
+                session, children,
+                missing_from_graph(session, config, {recorder: None} if recorder else {}),
+                settings, stop)
             startup = time.monotonic() - started
             if outcome is None:
                 clocked = time.monotonic()
