@@ -187,4 +187,4 @@ def test_a_silent_robot_is_marked_unreachable_then_back_then_lost_with_the_cells
     lost = robot(0)
     assert lost['values']['reachability'] == 'lost' and lost['level'] == 2
     assert lost['values']['cells_left_when_lost'] == '4'  # 6 free cells, 2 visited
-    assert graph.logged('WARNING', 'robot_0 lost, 4 free cells left to the others')
+    assert graph.logged('WARN', 'robot_0 lost, 4 free cells left to the others')
