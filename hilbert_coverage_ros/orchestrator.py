@@ -40,6 +40,7 @@ from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import (
     check_params_file, default_params_file, MAX_GRID_SIDE, MAX_ROBOTS, MAX_SIM_TIME_S,
     SwarmConfig)
+from hilbert_coverage_ros.swarm.hosts import parse_fault
 from hilbert_coverage_ros.swarm.observer import format_summary, SwarmObserver, SwarmResult
 from hilbert_coverage_ros.swarm.plot import write_plot
 from hilbert_coverage_ros.swarm.runtimes import (
@@ -104,6 +105,13 @@ def build_parser() -> argparse.ArgumentParser:
                         "EventsExecutor, experimental upstream, 40 %% less CPU here) or 'single' "
                         '(SingleThreadedExecutor, what a node started alone spins; '
                         'default: %(default)s)')
+    parser.add_argument('--hosts', action='store_true',
+                        help='ros runtime: every robot on a host of its own (a network '
+                        'namespace, needs root) and a base station, DDS between them')
+    parser.add_argument('--cut-link', action='append', default=[], metavar='I@T:D',
+                        help="--hosts: cut robot I's link at T s of sim time for D s (repeatable)")
+    parser.add_argument('--kill-host', action='append', default=[], metavar='I@T',
+                        help="--hosts: kill every process of robot I's host at T s (repeatable)")
     parser.add_argument('-v', '--verbose', action='store_true', help="show nodes' INFO lines")
     return parser
 
@@ -149,8 +157,12 @@ def write_outputs(args: argparse.Namespace, result: SwarmResult,
 def run(args: argparse.Namespace, stop: StopRequest) -> int:
     """Run the swarm the arguments describe until done or stopped; return the exit code."""
     config = config_from_args(args)
+    if args.hosts and args.runtime != 'ros':
+        raise ValueError('--hosts needs --runtime ros')
+    faults = tuple(parse_fault('cut', text) for text in args.cut_link) + tuple(
+        parse_fault('kill', text) for text in args.kill_host)
     options = RunOptions(clock=ClockSettings(rate=float(args.rate)), verbose=args.verbose,
-                         executor=args.executor)
+                         executor=args.executor, hosts=args.hosts, faults=faults)
     end = load_runtime(args.runtime).run(config, options, stop)
     write_outputs(args, end.result, end.observer)
     if end.message is not None:

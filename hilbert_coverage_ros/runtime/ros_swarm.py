@@ -37,6 +37,10 @@ if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects onl
     from hilbert_coverage_ros.runtime.stop import StopRequest
 
 POLL_PERIOD_S = 0.2  # s wall, how often children, coverage and the time limit are checked
+# s wall: while the clock waits, it repeats its time this often. /clock is best effort: over
+# UDP (the hosts runtime) a lost last step would leave a node behind, and the clock waiting
+# for it, for good.
+REPEAT_PERIOD_S = 0.1
 GRAPH_POLL_PERIOD_S = 0.25  # s wall, how often discovery is checked while starting
 
 
@@ -81,7 +85,11 @@ class SimClockPublisher:
         """Set the clock to now_ns and publish it (a step when it follows another clock)."""
         self.now_ns = now_ns
         self.steps += 1
-        self._pub.publish(self._cls(clock=conversions.time_msg(now_ns)))
+        self.repeat()
+
+    def repeat(self) -> None:
+        """Publish the current time again (not a step): /clock is best effort."""
+        self._pub.publish(self._cls(clock=conversions.time_msg(self.now_ns)))
 
 
 @dataclass
@@ -147,13 +155,14 @@ def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimCloc
     Advance the sim clock at settings.rate until covered, the time limit, a death or a signal.
 
     lagging(t_ns) names a robot whose latest odometry is older than t_ns (the clock then
-    waits for it), or returns None. on_step(now_ns), if given, runs after every step (the
-    hosts runtime passes each step on to the robots' hosts and makes its faults on time).
+    waits for it), or returns None. on_step(now_ns), if given, runs after every step and
+    every repeat (the hosts runtime passes the time on to the robots' hosts and makes its
+    faults on time).
     """
     period = clock.step_ns * 1e-9 / settings.rate
     max_ns = int(round(max_sim_time_s * 1e9))
     start = time.monotonic()
-    next_tick = last_advance = next_poll = start
+    next_tick = last_advance = last_repeat = next_poll = start
     while True:
         now = time.monotonic()
         if now >= next_tick:
@@ -166,6 +175,11 @@ def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimCloc
             elif now - last_advance > settings.stall_timeout_s:
                 return RunOutcome(3, f'{behind}: no odometry for {settings.stall_timeout_s:.0f}'
                                   ' s of wall time: the clock could not advance')
+            elif now - last_repeat > REPEAT_PERIOD_S:
+                clock.repeat()
+                if on_step is not None:
+                    on_step(clock.now_ns)
+                last_repeat = now
             next_tick = max(next_tick + period, now - period)
         if now >= next_poll:
             next_poll = now + POLL_PERIOD_S

@@ -44,6 +44,22 @@ def prepare() -> None:
     """Nothing to set up here: each node process gets its environment from launch."""
 
 
+def node_args(config: SwarmConfig, overlay_file: Path, verbose: bool = False) -> list:
+    """Return every node's --ros-args: the params file, the overlay, WARN unless verbose."""
+    ros_args = ['--ros-args', '--params-file', str(Path(config.params_file).resolve()),
+                '--params-file', str(Path(overlay_file).resolve())]
+    if not verbose:
+        ros_args += ['--log-level', 'WARN']
+    return ros_args
+
+
+def ros_sections(config: SwarmConfig) -> dict:
+    """Return the overlay of a run over DDS: the run's sections, every node on sim time."""
+    sections = run_sections(config)
+    sections.setdefault('/**', {})['use_sim_time'] = True
+    return sections
+
+
 def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False) -> list:
     """
     Return the child processes of the ros runtime, in start order.
@@ -52,10 +68,7 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
     monitor, then per robot the simulator, bridge, trajectory and planner, each its installed
     executable (launch.node_command) in its namespace with the params file and the overlay.
     """
-    ros_args = ['--ros-args', '--params-file', str(Path(config.params_file).resolve()),
-                '--params-file', str(Path(overlay_file).resolve())]
-    if not verbose:
-        ros_args += ['--log-level', 'WARN']
+    ros_args = node_args(config, overlay_file, verbose)
     plan = []
     if config.bag is not None:
         bag = str(Path(config.bag).resolve())
@@ -133,8 +146,7 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
     from hilbert_coverage_ros.runtime.ros import RosSession  # imports rclpy
 
     launch.limit_discovery(os.environ)
-    sections = run_sections(config)
-    sections.setdefault('/**', {})['use_sim_time'] = True
+    sections = ros_sections(config)
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = None
@@ -167,15 +179,22 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
         finally:
             launch.stop_in_waves(children, graph.STOP_WAVES)
             session.close()
+    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s,
+                          extra=ros_extra(outcome, settings, executor, cpu_start, children))
+    return result, observer, outcome
+
+
+def ros_extra(outcome: Any, settings: ClockSettings, executor: str, cpu_start: float,
+              children: Sequence[launch.Child]) -> dict:
+    """Return the JSON keys of a run over DDS (run_ros's docstring lists them)."""
     processes = {c.spec.name: {'pid': c.process.pid, 'exit': c.process.returncode,
                                'cpu_s': None if c.cpu_s is None else round(c.cpu_s, 2)}
                  for c in children}
-    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra={
-        'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
-        'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
-        'executor': executor,
-        'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2), 'processes': processes})
-    return result, observer, outcome
+    return {'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
+            'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
+            'executor': executor,
+            'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2),
+            'processes': processes}
 
 
 def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
@@ -183,7 +202,13 @@ def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
     if not msgs.rclpy_available():
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
-    result, observer, outcome = run_ros(config, options.clock, stop, options.verbose,
-                                        options.executor)
+    if options.faults and not options.hosts:
+        raise ValueError('--cut-link and --kill-host need --hosts')
+    if options.hosts:
+        from hilbert_coverage_ros.swarm import hosts
+        result, observer, outcome = hosts.run_hosts(config, options, stop)
+    else:
+        result, observer, outcome = run_ros(config, options.clock, stop, options.verbose,
+                                            options.executor)
     return RunEnd(result, observer, outcome.code,
                   f'swarm (ros): {outcome.message}' if outcome.code else None)

@@ -35,6 +35,8 @@ class RunOptions:
     clock: ClockSettings  # the sim clock of a multi-process run
     verbose: bool  # show the nodes' INFO lines
     executor: str  # the rclpy executor each node process spins (launch.EXECUTORS)
+    hosts: bool = False  # ros: every robot on a host of its own (swarm.hosts)
+    faults: tuple = ()  # ros --hosts: swarm.hosts.Fault, links cut and hosts killed
 
 
 @dataclass
