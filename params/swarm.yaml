@@ -120,4 +120,5 @@
     map_frame: 'map'
     poses_period_s: 0.2           # s, /swarm/poses: every robot's latest pose (keep-apart)
     unreachable_after_s: 2.0      # s without odometry: unreachable in /coverage/stats
+    odom_history: 0               # 0: odometry best effort; N: reliable keep-last N (--hosts)
     lost_after_s: 30.0            # s without odometry: lost, its cells left to the others

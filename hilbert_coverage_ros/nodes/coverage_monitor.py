@@ -63,6 +63,10 @@ class CoverageMonitorParams(MapParams):
     unreachable_after_s: float = param(
         2.0, 's without odometry from a robot before /coverage/stats marks it unreachable',
         lo=MIN_TIME_S, hi=MAX_TIME_S)
+    odom_history: int = param(
+        0, "0: odometry best effort (the robots' own stream); N: reliable, transient local, "
+        'keep-last N (relayed over a lossy link, resent after a cut: --hosts)', lo=0,
+        hi=1_000_000)
     lost_after_s: float = param(
         30.0, 's without odometry before a robot is marked lost (its cells left to the others)',
         lo=MIN_TIME_S, hi=MAX_TIME_S)
@@ -126,7 +130,8 @@ class CoverageMonitorNode:
         for robot, name in enumerate(self.robot_names):
             node.create_subscription(
                 msgs.Odometry, f'/{name}/{ODOM_TOPIC}',
-                guarded(node, f'/{name}/{ODOM_TOPIC}', self._odom_callback(robot)), qos.SENSOR)
+                guarded(node, f'/{name}/{ODOM_TOPIC}', self._odom_callback(robot)),
+                qos.link(p.odom_history) if p.odom_history else qos.SENSOR)
         node.create_timer(p.publish_period_s, guarded(node, 'publish', self.publish))
         # Latest (x, y, theta, stamp_ns) per robot; stamp 0 until its first odometry.
         self.poses = [(0.0, 0.0, 0.0, 0)] * p.robots

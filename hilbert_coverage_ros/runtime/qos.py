@@ -71,10 +71,25 @@ def rclpy_profile(spec: QosSpec) -> Any:
         else DurabilityPolicy.VOLATILE)
 
 
+def link(depth: int) -> Any:
+    """
+    Return the profile of a stream relayed over a lossy link: reliable, transient local, depth.
+
+    Whatever the link dropped in the last `depth` messages is sent again when it comes back
+    (or to a reader that joins after a long cut), in order; `--hosts` relays odometry so.
+    """
+    return profile(QosSpec(depth=depth, reliable=True, transient_local=True))
+
+
+def profile(spec: QosSpec) -> Any:
+    """Return a spec as a profile for the message backend in use (rclpy's classes or ours)."""
+    from hilbert_coverage_ros.runtime import msgs
+    return rclpy_profile(spec) if msgs.BACKEND == 'ros' else spec
+
+
 def __getattr__(name: str) -> Any:
     """Return a named profile for the message backend in use (rclpy's classes or ours)."""
     spec = SPECS.get(name)
     if spec is None:
         raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
-    from hilbert_coverage_ros.runtime import msgs
-    return rclpy_profile(spec) if msgs.BACKEND == 'ros' else spec
+    return profile(spec)

@@ -15,7 +15,7 @@
 """
 `swarm --runtime ros --hosts`: every robot on a host of its own, a base station, links that fail.
 
-Each robot's nodes, its clock (swarm.host_clock) and its own bag recorder run in its namespace
+Each robot's nodes, its clock (swarm.robot_host) and its own bag recorder run in its namespace
 (runtime.netns); the base station's holds the coverage monitor, the base recorder and this
 process's own node (the watcher and /clock: the thread enters the namespace before rclpy
 starts). DDS goes unicast to static peers over UDP only, so every byte between hosts crosses a
@@ -35,7 +35,8 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros import graph
 from hilbert_coverage_ros.graph import (
-    BASE_RECORDED_ROBOT_TOPICS, CLOCK_TOPIC, MAP_TOPIC, MONITOR, RECORDER, robot_namespace,
+    BASE_RECORDED_ROBOT_TOPICS, CLOCK_TOPIC, MAP_TOPIC, MONITOR, ODOM_TOPIC, RECORDER,
+    robot_namespace,
     STATS_TOPIC, SWARM_POSES_TOPIC)
 from hilbert_coverage_ros.runtime import conversions, launch, msgs, netns, qos
 from hilbert_coverage_ros.runtime.launch import ProcessSpec
@@ -43,8 +44,9 @@ from hilbert_coverage_ros.runtime.ros_swarm import (
     drive_clock, RunOutcome, SimClockPublisher, wait_for_graph)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import SwarmConfig, write_overlay
-from hilbert_coverage_ros.swarm.host_clock import read_track, STEP, StampSlots
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
+from hilbert_coverage_ros.swarm.robot_host import (
+    LINK_HISTORY, LINK_ODOM_TOPIC, read_track, RELAY_EVERY, STEP, StampSlots)
 from hilbert_coverage_ros.swarm.ros_run import (
     missing_from_graph, node_args, ros_extra, ros_sections)
 from hilbert_coverage_ros.swarm.runtimes import RunOptions
@@ -52,10 +54,13 @@ from hilbert_coverage_ros.swarm.runtimes import RunOptions
 # Every process of a hosts run: unicast discovery to the static peers, UDP only (Fast DDS would
 # use shared memory between processes it takes for one host; /dev/shm is shared here).
 DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
-HOST_CLOCK = 'host_clock'
+ROBOT_HOST = 'robot_host'
 # s of sim time the monitor's clock may lag the orchestrator's: beyond it, the monitor would
 # reject the robots' odometry as stamped in its future (its max_odom_age_s, 0.5 s by default).
 MONITOR_LAG_S = 0.4
+# s, the oldest odometry the monitor takes: the relay resends up to LINK_HISTORY of them after a
+# cut, each as old as the cut is long.
+LINK_MAX_AGE_S = 2.0 * LINK_HISTORY * RELAY_EVERY * 0.02
 
 
 @dataclass(frozen=True)
@@ -132,12 +137,15 @@ def hosts_plan(config: SwarmConfig, network: netns.Network, ros_args: list, tmp:
                                                                    base_topics(config.robots)))))
     # The monitor's timers must follow a sim clock that pauses (MonitorClock): rclpy's
     # EventsExecutor times them on the steady clock (rclcpp#2457), its SingleThreadedExecutor not.
+    relayed = [arg for i in range(config.robots) for arg in (
+        '-r', f'{robot_namespace(i)}/{ODOM_TOPIC}:={robot_namespace(i)}/{LINK_ODOM_TOPIC}')]
     plan.append(ProcessSpec(MONITOR, tuple(on(network.base) + [f'{launch.EXECUTOR_ENV}=single']
-                                           + launch.node_command(MONITOR) + ros_args)))
+                                           + launch.node_command(MONITOR) + ros_args + relayed)))
     for i, host in enumerate(network.robots):
         local = ['-r', f'__ns:={robot_namespace(i)}', '-r', f'{CLOCK_TOPIC}:={clock_topic(i)}']
-        plan.append(ProcessSpec(f'{host.name}/{HOST_CLOCK}', tuple(on(host) + [
-            sys.executable, '-m', 'hilbert_coverage_ros.swarm.host_clock',
+        plan.append(ProcessSpec(f'{host.name}/{ROBOT_HOST}', tuple(on(host) + [
+            f'FASTRTPS_DEFAULT_PROFILES_FILE={tmp / "relay.xml"}',
+            sys.executable, '-m', 'hilbert_coverage_ros.swarm.robot_host',
             '--slots', str(tmp / 'stamps'), '--robots', str(config.robots), '--index', str(i),
             '--track', str(tmp / f'track_{i}.json'), '--ros-args'] + local), stdin_pipe=True))
         executables = graph.ROBOT_EXECUTABLES + ((RECORDER,) if config.bag is not None else ())
@@ -148,6 +156,44 @@ def hosts_plan(config: SwarmConfig, network: netns.Network, ros_args: list, tmp:
                 on(host) + launch.node_command(exe) + ros_args[:1] + local + ros_args[1:]
                 + extra)))
     return plan
+
+
+# The robot host's writers (the relay) announce unacknowledged data every 100 ms of wall time,
+# not Fast DDS's default 3 s: after a cut the monitor asks for what it missed at once (a reliable
+# reader delivers nothing newer until the gap is filled).
+RELAY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <data_writer profile_name="link_relay" is_default_profile="true">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+  </profiles>
+</dds>
+"""
+
+
+def hosts_edges(robots: int) -> list:
+    """
+    Return graph.edges as a hosts run makes them: the monitor reads the relayed odometry.
+
+    Each robot host's process publishes the relay (the monitor reads it) and the host's clock.
+    """
+    monitor = '/' + MONITOR
+    edges = [(topic, publisher, tuple(r for r in readers if r != monitor))
+             if topic.endswith('/' + ODOM_TOPIC) else (topic, publisher, readers)
+             for topic, publisher, readers in graph.edges(robots)]
+    for i in range(robots):
+        host = f'{robot_namespace(i)}/{ROBOT_HOST}'
+        edges += [(f'{robot_namespace(i)}/{LINK_ODOM_TOPIC}', host, (monitor,)),
+                  (clock_topic(i), host, ())]
+    return edges
+
+
+def link_sections(sections: dict) -> dict:
+    """Return a run's overlay with the monitor on the relayed odometry (qos.link, old stamps)."""
+    sections.setdefault('/' + MONITOR, {}).update(odom_history=LINK_HISTORY,
+                                                 max_odom_age_s=LINK_MAX_AGE_S)
+    return sections
 
 
 class Faults:
@@ -275,7 +321,7 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
         if fault.robot >= config.robots:
             raise ValueError(f'--{fault.kind}: robot {fault.robot} is not one of '
                              f'0..{config.robots - 1}')
-    sections = ros_sections(config)
+    sections = link_sections(ros_sections(config))
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     cpu_start = time.process_time()
@@ -288,14 +334,13 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
         plan = hosts_plan(config, network, node_args(
             config, write_overlay(sections, tmp / 'overlay.yaml'), options.verbose), tmp)
         slots = StampSlots(tmp / 'stamps', config.robots, create=True)
+        (tmp / 'relay.xml').write_text(RELAY_PROFILE, encoding='utf-8')
         env = {**launch.child_environment(), **DDS_ENV, launch.EXECUTOR_ENV: options.executor}
         os.environ.update(DDS_ENV, ROS_STATIC_PEERS=network.peers(network.base))
         recorders = {'/' + RECORDER: base_topics(config.robots)} if config.bag else {}
         if config.bag is not None:
             recorders.update({f'{robot_namespace(i)}/{RECORDER}': onboard_topics(i)
                               for i in range(config.robots)})
-        clocks = [(clock_topic(i), f'{robot_namespace(i)}/{HOST_CLOCK}')
-                  for i in range(config.robots)]
         with netns.inside(network.base.netns):
             session = RosSession('swarm_orchestrator')
             try:
@@ -308,7 +353,8 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
                 children = launch.start_children(plan, env=env)
                 watched = list(children)
                 outcome = wait_for_graph(session, watched, missing_from_graph(
-                    session, config, recorders, node_clock, clocks), settings, stop)
+                    session, config, recorders, node_clock, hosts_edges(config.robots)),
+                    settings, stop)
                 startup = time.monotonic() - started
                 at_clock = at_end = network.link_bytes()
                 if outcome is None:

@@ -91,21 +91,21 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
 
 def missing_from_graph(session: Any, config: SwarmConfig, recorders: dict,
                        clock_of: Callable[[str], str] = lambda _node: CLOCK_TOPIC,
-                       also: Sequence[tuple] = ()) -> Any:
+                       edges: Optional[Sequence[tuple]] = None) -> Any:
     """
     Return a function naming the first node or endpoint not yet discovered (None: ready).
 
     Ready: every node of the graph subscribed to its clock (clock_of(fqn)), every publisher
-    and subscription of the graph's topics in place (a node makes them after its start-up
-    work: a planner loads its policy), each recorder ({fqn: topics, None for every topic})
-    subscribed to its topics, and each (topic, publisher fqn) of `also` published.
+    and subscription of the edges (graph.edges unless given) in place (a node makes them after
+    its start-up work: a planner loads its policy), and each recorder ({fqn: topics, None for
+    every topic}) subscribed to its topics.
     """
     nodes = graph.node_names(config.robots)
-    edges = graph.edges(config.robots)
+    edges = graph.edges(config.robots) if edges is None else edges
 
     def missing() -> Optional[str]:
         found = session.node_names()
-        wanted = nodes + list(recorders) + [publisher for _, publisher in also]
+        wanted = nodes + list(recorders) + [publisher for _, publisher, _ in edges]
         absent = [n for n in wanted if n not in found]
         if absent:
             more = f' and {len(absent) - 1} more' if len(absent) > 1 else ''
@@ -117,9 +117,6 @@ def missing_from_graph(session: Any, config: SwarmConfig, recorders: dict,
                 clock_subscribers[topic] = session.subscriber_nodes(topic)
             if node not in clock_subscribers[topic]:
                 return f'{node} on {topic}'
-        for topic, publisher in also:
-            if publisher not in session.publisher_nodes(topic):
-                return f'{publisher} publishing {topic}'
         for topic, publisher, subscribers in edges:
             if publisher not in session.publisher_nodes(topic):
                 return f'{publisher} publishing {topic}'

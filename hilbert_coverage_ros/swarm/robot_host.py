@@ -13,13 +13,15 @@
 # limitations under the License.
 
 """
-A robot host's sim clock under `--hosts`: the orchestrator's clock steps, published on that host.
+A robot host's own process under `--hosts`: its clock, its odometry relay to the base station.
 
-A robot's own clock does not stop when its Wi-Fi does: the orchestrator writes each step (int64
-ns) to this process's stdin, a pipe, and it publishes it on the host's clock topic, which the
-robot's nodes read instead of /clock. It writes its robot's latest odometry stamp into its slot
-of a shared file (the orchestrator's back-pressure) and keeps the ground-truth track of the
-summary's rows and plot, written as JSON when it stops. Neither crosses the network.
+A robot's clock does not stop when its Wi-Fi does: the orchestrator writes each step (int64 ns)
+to this process's stdin, a pipe, and it publishes it on the host's clock topic, which the
+robot's nodes read instead of /clock. It relays every RELAY_EVERY-th odometry to `link/odom`
+with qos.link (what the base station's monitor reads: resent after a cut). The rest is the
+harness's and crosses no network: its robot's latest odometry stamp in its slot of a shared
+file (the orchestrator's back-pressure), the ground-truth track of the summary's rows and plot
+(JSON, written when it stops).
 """
 
 import argparse
@@ -37,6 +39,10 @@ from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.observer import RobotTrack
 
 STEP = struct.Struct('<q')  # one clock step on the pipe: sim time in ns
+LINK_ODOM_TOPIC = 'link/odom'  # relative: the relayed odometry, in the robot's namespace
+RELAY_EVERY = 5  # 50 Hz odometry -> 10 Hz over the link: 8 cm apart at 0.8 m/s, 2 m cells
+# Relayed messages kept for a resend: 5 minutes of a cut at 10 Hz (about 2 MB).
+LINK_HISTORY = 3000
 
 
 class StampSlots:
@@ -94,10 +100,10 @@ def feed_clock(publish, done: threading.Event) -> None:
 
 
 def main(argv: Optional[list] = None) -> int:
-    """Run one robot host's clock (`python -m hilbert_coverage_ros.swarm.host_clock`)."""
+    """Run one robot host's clock (`python -m hilbert_coverage_ros.swarm.robot_host`)."""
     argv = sys.argv[1:] if argv is None else argv
     split = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
-    parser = argparse.ArgumentParser(prog='host_clock', description=__doc__.splitlines()[1])
+    parser = argparse.ArgumentParser(prog='robot_host', description=__doc__.splitlines()[1])
     parser.add_argument('--slots', type=Path, required=True, help='shared stamps file')
     parser.add_argument('--robots', type=int, required=True, help='slots in the file')
     parser.add_argument('--index', type=int, required=True, help="this robot's slot")
@@ -110,12 +116,19 @@ def main(argv: Optional[list] = None) -> int:
     slots = StampSlots(args.slots, args.robots)
     track = RobotTrack()
     with StopRequest() as stop:
-        session = RosSession('host_clock', ['host_clock'] + argv[split:])
+        session = RosSession('robot_host', ['robot_host'] + argv[split:])
         try:
             clock = SimClockPublisher(session.node, 1.0)
             node = session.node
-            node.create_subscription(msgs.Odometry, ODOM_TOPIC, lambda m: slots.write(
-                args.index, conversions.odometry_to_pose(m).stamp_ns), qos.SENSOR)
+            relay = node.create_publisher(msgs.Odometry, LINK_ODOM_TOPIC, qos.link(LINK_HISTORY))
+            received = [0]
+
+            def on_odom(msg) -> None:
+                slots.write(args.index, conversions.odometry_to_pose(msg).stamp_ns)
+                if received[0] % RELAY_EVERY == 0:
+                    relay.publish(msg)
+                received[0] += 1
+            node.create_subscription(msgs.Odometry, ODOM_TOPIC, on_odom, qos.SENSOR)
 
             def on_truth(msg) -> None:
                 state = conversions.odometry_to_pose(msg)
