@@ -36,18 +36,19 @@ import tempfile
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_swarm(runtime: str, tmp: Path, extra: list, env: dict) -> dict:
+def run_swarm(runtime: str, tmp: Path, extra: list, env: dict, label: str = '') -> dict:
     """Run one swarm through the CLI and return its JSON summary (with its exit code)."""
-    out = tmp / f'{runtime}.json'
+    label = label or runtime
+    out = tmp / f'{label}.json'
     argv = [sys.executable, '-m', 'hilbert_coverage_ros.orchestrator', '--runtime', runtime,
-            '--bag', str(tmp / f'{runtime}_bag'), '--json', str(out), '--no-plot', *extra]
+            '--bag', str(tmp / f'{label}_bag'), '--json', str(out), '--no-plot', *extra]
     proc = subprocess.run(argv, env=env, cwd=ROOT, capture_output=True, text=True,
                           timeout=3600)
     if not out.is_file():
-        raise SystemExit(f'{runtime}: no summary (exit {proc.returncode}): {proc.stderr[-2000:]}')
+        raise SystemExit(f'{label}: no summary (exit {proc.returncode}): {proc.stderr[-2000:]}')
     summary = json.loads(out.read_text(encoding='utf-8'))
     summary['exit'] = proc.returncode
-    summary['bag_mb'] = round(sum(f.stat().st_size for f in (tmp / f'{runtime}_bag').rglob('*'))
+    summary['bag_mb'] = round(sum(f.stat().st_size for f in tmp.glob(f'{label}_bag*/*'))
                               / 1e6, 2)
     return summary
 

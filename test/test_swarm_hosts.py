@@ -91,7 +91,7 @@ def test_hosts_needs_the_ros_runtime_and_faults_need_hosts(capsys):
 
 @pytest.fixture
 def domain():
-    """A DDS domain of the test's own; fail if a process of it or a namespace is left."""
+    """Give the test a DDS domain; fail it if a process of the domain or a namespace is left."""
     before = set(netns.NETNS_DIR.iterdir()) if netns.NETNS_DIR.is_dir() else set()
     domain_id = random_domain_id()
     yield domain_id
@@ -167,7 +167,7 @@ def test_a_cut_link_and_a_dead_host_leave_coverage_complete_and_the_bags_say_whe
     # Robot 0 kept covering while cut off: its own bag has its odometry and plans then.
     onboard = messages(tmp_path / 'bag_robot_0')
     stamps = [t for t, _ in onboard['/robot_0/odom']]
-    assert max(b - a for a, b in zip(stamps, stamps[1:])) < 0.5
+    assert max(b - a for a, b in zip(stamps, stamps[1:], strict=False)) < 0.5
     assert any(6.0 < t < 14.0 for t, _ in onboard['/robot_0/waypoints'])
     # The base station's bag says when: robot_0 WARN (unreachable) in the cut, OK outside it.
     levels: dict = {}

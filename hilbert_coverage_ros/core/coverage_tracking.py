@@ -149,7 +149,7 @@ class CoverageTracker:
         return encode_coverage(self.free_mask, self.visited)
 
 
-# What the monitor knows of a robot's link from its odometry's age (`--hosts`, docs/reliability.md).
+# What the monitor knows of a robot's link from its odometry's age (docs/reliability.md).
 REACHABLE = 'reachable'
 UNREACHABLE = 'unreachable'  # no odometry for unreachable_after_s: a cut link, a stalled host
 LOST = 'lost'  # none for lost_after_s: its remaining cells are the others' to cover

@@ -34,7 +34,7 @@ from typing import Any
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import (
-    CoverageStats, CoverageTracker, LOST, REACHABLE, reachability)
+    CoverageStats, CoverageTracker, LOST, reachability, REACHABLE)
 from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
@@ -183,7 +183,6 @@ class CoverageMonitorNode:
             self.node.get_logger().info(
                 f'covered all {stats.free_cells} free cells in {stats.coverage_time_s:.1f} s, '
                 f'redundancy {stats.redundancy:.3f}')
-
 
     def update_links(self, now: int, stats: CoverageStats) -> None:
         """Mark each robot reachable, unreachable or lost by its odometry's age; log changes."""

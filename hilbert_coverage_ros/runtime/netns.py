@@ -22,6 +22,7 @@ namespaces: removing them removes every link. Needs root.
 """
 
 import atexit
+from collections.abc import Iterator
 import contextlib
 import ctypes
 from dataclasses import dataclass
@@ -31,7 +32,6 @@ from pathlib import Path
 import shutil
 import signal
 import subprocess
-from typing import Iterator
 
 NETNS_DIR = Path('/run/netns')  # where `ip netns add` mounts a named namespace
 PREFIX = 'hcr'  # every namespace of a run is named hcr-<orchestrator pid>-<host>
@@ -90,7 +90,7 @@ def remove_namespace(name: str) -> None:
 
 
 def remove_stale() -> list:
-    """Delete the namespaces of runs whose orchestrator is gone (killed with SIGKILL); list them."""
+    """Delete the namespaces of runs whose orchestrator is gone (SIGKILL); return their names."""
     stale = []
     for path in NETNS_DIR.glob(f'{PREFIX}-*-*') if NETNS_DIR.is_dir() else []:
         pid = path.name.split('-')[1]

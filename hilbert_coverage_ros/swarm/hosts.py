@@ -46,7 +46,7 @@ from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import SwarmConfig, write_overlay
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
 from hilbert_coverage_ros.swarm.robot_host import (
-    LINK_HISTORY, LINK_ODOM_TOPIC, read_track, RELAY_EVERY, STEP, StampSlots)
+    LINK_HISTORY, LINK_ODOM_TOPIC, read_track, RELAY_EVERY, StampSlots, STEP)
 from hilbert_coverage_ros.swarm.ros_run import (
     missing_from_graph, node_args, ros_extra, ros_sections)
 from hilbert_coverage_ros.swarm.runtimes import RunOptions
@@ -144,7 +144,6 @@ def hosts_plan(config: SwarmConfig, network: netns.Network, ros_args: list, tmp:
     for i, host in enumerate(network.robots):
         local = ['-r', f'__ns:={robot_namespace(i)}', '-r', f'{CLOCK_TOPIC}:={clock_topic(i)}']
         plan.append(ProcessSpec(f'{host.name}/{ROBOT_HOST}', tuple(on(host) + [
-            f'FASTRTPS_DEFAULT_PROFILES_FILE={tmp / "relay.xml"}',
             sys.executable, '-m', 'hilbert_coverage_ros.swarm.robot_host',
             '--slots', str(tmp / 'stamps'), '--robots', str(config.robots), '--index', str(i),
             '--track', str(tmp / f'track_{i}.json'), '--ros-args'] + local), stdin_pipe=True))
@@ -158,18 +157,36 @@ def hosts_plan(config: SwarmConfig, network: netns.Network, ros_args: list, tmp:
     return plan
 
 
-# The robot host's writers (the relay) announce unacknowledged data every 100 ms of wall time,
-# not Fast DDS's default 3 s: after a cut the monitor asks for what it missed at once (a reliable
-# reader delivers nothing newer until the gap is filled).
-RELAY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+# Fast DDS profiles of every process of a hosts run (FASTRTPS_DEFAULT_PROFILES_FILE). Each
+# participant announces itself every 15 s, not every 3 s: with static peers it announces to every
+# participant port a peer might have, and at 3 s that chatter was most of a link's bytes
+# (BENCHMARKS.md). The relay's writer (a profile named after its topic: rmw_fastrtps looks one up
+# by topic name) announces unacknowledged data every 100 ms, not 3 s: after a cut the monitor
+# asks for what it missed at once (a reliable reader delivers nothing newer until the gap is
+# filled).
+DDS_PROFILES = """<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-    <data_writer profile_name="link_relay" is_default_profile="true">
-      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
-    </data_writer>
-  </profiles>
+    <participant profile_name="hosts_participant" is_default_profile="true">
+      <rtps><builtin><discovery_config>
+        <leaseDuration><sec>60</sec></leaseDuration>
+        <leaseAnnouncement><sec>15</sec></leaseAnnouncement>
+      </discovery_config></builtin></rtps>
+    </participant>
+{writers}  </profiles>
 </dds>
 """
+RELAY_WRITER = """    <data_writer profile_name="{topic}">
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+"""
+
+
+def dds_profiles(robots: int) -> str:
+    """Return the Fast DDS XML profiles of a hosts run (see DDS_PROFILES)."""
+    return DDS_PROFILES.format(writers=''.join(
+        RELAY_WRITER.format(topic=f'{robot_namespace(i)}/{LINK_ODOM_TOPIC}')
+        for i in range(robots)))
 
 
 def hosts_edges(robots: int) -> list:
@@ -191,8 +208,8 @@ def hosts_edges(robots: int) -> list:
 
 def link_sections(sections: dict) -> dict:
     """Return a run's overlay with the monitor on the relayed odometry (qos.link, old stamps)."""
-    sections.setdefault('/' + MONITOR, {}).update(odom_history=LINK_HISTORY,
-                                                 max_odom_age_s=LINK_MAX_AGE_S)
+    sections.setdefault('/' + MONITOR, {}).update(
+        odom_history=LINK_HISTORY, max_odom_age_s=LINK_MAX_AGE_S)
     return sections
 
 
@@ -334,9 +351,10 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
         plan = hosts_plan(config, network, node_args(
             config, write_overlay(sections, tmp / 'overlay.yaml'), options.verbose), tmp)
         slots = StampSlots(tmp / 'stamps', config.robots, create=True)
-        (tmp / 'relay.xml').write_text(RELAY_PROFILE, encoding='utf-8')
-        env = {**launch.child_environment(), **DDS_ENV, launch.EXECUTOR_ENV: options.executor}
-        os.environ.update(DDS_ENV, ROS_STATIC_PEERS=network.peers(network.base))
+        (tmp / 'dds.xml').write_text(dds_profiles(config.robots), encoding='utf-8')
+        dds = {**DDS_ENV, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(tmp / 'dds.xml')}
+        env = {**launch.child_environment(), **dds, launch.EXECUTOR_ENV: options.executor}
+        os.environ.update(dds, ROS_STATIC_PEERS=network.peers(network.base))
         recorders = {'/' + RECORDER: base_topics(config.robots)} if config.bag else {}
         if config.bag is not None:
             recorders.update({f'{robot_namespace(i)}/{RECORDER}': onboard_topics(i)
