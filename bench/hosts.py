@@ -27,10 +27,9 @@ import json
 import os
 from pathlib import Path
 import platform
-import random
 import tempfile
 
-from runtimes import ROOT, run_swarm
+from runtimes import bench_environment, run_swarm
 
 KEYS = ('coverage_ratio', 'redundancy', 'coverage_time_s', 'sim_time_s', 'wall_time_s',
         'real_time_factor', 'startup_s', 'bag_mb', 'exit')
@@ -45,9 +44,7 @@ def main() -> None:
     parser.add_argument('hosts_args', nargs='*', help='after --: for the hosts run only')
     args = parser.parse_args()
     extra = ['--robots', str(args.robots)] + (['--grid', args.grid] if args.grid else [])
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg',
-               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)),
-               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get('PYTHONPATH', '')]))
+    env = bench_environment()
     with tempfile.TemporaryDirectory(prefix='bench_hosts_') as tmpdir:
         tmp = Path(tmpdir)
         runs = {} if args.no_single else {'ros': run_swarm('ros', tmp, extra, env)}

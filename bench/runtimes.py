@@ -53,6 +53,13 @@ def run_swarm(runtime: str, tmp: Path, extra: list, env: dict, label: str = '') 
     return summary
 
 
+def bench_environment() -> dict:
+    """Return the runs' environment: a DDS domain of their own, localhost discovery, Agg."""
+    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg',
+                ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)),
+                PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get('PYTHONPATH', '')]))
+
+
 def main() -> None:
     """Run both runtimes, print the table and the JSON line."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -62,9 +69,7 @@ def main() -> None:
     parser.add_argument('--executor', default=None, help='ros runtime: single or events')
     args = parser.parse_args()
     extra = ['--robots', str(args.robots)] + (['--grid', args.grid] if args.grid else [])
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg',
-               ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 200)),
-               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get('PYTHONPATH', '')]))
+    env = bench_environment()
     with tempfile.TemporaryDirectory(prefix='bench_runtimes_') as tmpdir:
         tmp = Path(tmpdir)
         sim = run_swarm('sim', tmp, extra, env)

@@ -330,9 +330,9 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
     `links` (each robot's bytes during the clocked run, from the veth counters), `faults`
     (what was done, when), `reachability` (the monitor's changes) and `robot_bags`.
     """
+    netns.check_can_create()
     from hilbert_coverage_ros.runtime.ros import RosSession  # imports rclpy
 
-    netns.check_can_create()
     settings = options.clock
     for fault in options.faults:
         if fault.robot >= config.robots:
