@@ -58,12 +58,12 @@ def test_a_cut_link_carries_nothing_until_it_is_restored():
     with netns.Network(2) as network:
         robot = network.robots[0]
 
-        def reach(address: str) -> bool:  # one UDP datagram from robot 0 to the base
+        def reach(address: str, wait_s: float = 5.0) -> bool:  # a datagram, robot 0 to base
             code = ('import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); '
                     f's.sendto(b"x" * 1000, ("{address}", 9))')
             before = network.link_bytes()[robot.name][0]
             in_host(robot, 'python3', '-c', code)
-            deadline = time.monotonic() + 2.0  # the first one waits for ARP
+            deadline = time.monotonic() + wait_s  # the first one waits for ARP
             while time.monotonic() < deadline:
                 if network.link_bytes()[robot.name][0] - before >= 1000:
                     return True
@@ -72,7 +72,7 @@ def test_a_cut_link_carries_nothing_until_it_is_restored():
 
         assert reach(netns.BASE_ADDRESS)
         network.set_link(0, up=False)
-        assert not reach(netns.BASE_ADDRESS)
+        assert not reach(netns.BASE_ADDRESS, wait_s=1.0)
         network.set_link(0, up=True)
         assert reach(netns.BASE_ADDRESS)
 

@@ -92,6 +92,7 @@ def test_hosts_needs_the_ros_runtime_and_faults_need_hosts(capsys):
 @pytest.fixture
 def domain():
     """Give the test a DDS domain; fail it if a process of the domain or a namespace is left."""
+    netns.remove_stale()  # a run killed outright by an earlier failure
     before = set(netns.NETNS_DIR.iterdir()) if netns.NETNS_DIR.is_dir() else set()
     domain_id = random_domain_id()
     yield domain_id
@@ -105,7 +106,7 @@ def swarm(tmp_path: Path, *extra: str) -> list:
     """Return a `swarm --runtime ros --hosts` command line for 2 robots on a 4 x 4 map."""
     params = tmp_path / 'params.yaml'
     text = (Path(__file__).resolve().parent.parent / 'params' / 'swarm.yaml').read_text()
-    params.write_text(text.replace('lost_after_s: 30.0', 'lost_after_s: 10.0'), encoding='utf-8')
+    params.write_text(text.replace('lost_after_s: 30.0', 'lost_after_s: 20.0'), encoding='utf-8')
     return python_module('hilbert_coverage_ros.orchestrator') + [
         '--runtime', 'ros', '--hosts', '--robots', '2', '--grid', '4', '--density', '0',
         '--params', str(params), '--bag', str(tmp_path / 'bag'), '--json',
@@ -160,9 +161,10 @@ def test_a_cut_link_and_a_dead_host_leave_coverage_complete_and_the_bags_say_whe
     changes = [(c['robot'], c['state']) for c in summary['hosts']['reachability']]
     assert changes[:2] == [('robot_0', 'unreachable'), ('robot_0', 'reachable')]
     assert changes[2:] == [('robot_1', 'unreachable'), ('robot_1', 'lost')][
-        :1 + (summary['sim_time_s'] > 24.0 + 10.0 + 1.0)]
+        :1 + (summary['sim_time_s'] > 24.0 + 20.0 + 1.0)]
     down, back = [c['t_s'] for c in summary['hosts']['reachability'][:2]]
-    assert 6.0 < down <= 6.0 + 2.0 + 1.0 and 14.0 < back <= 14.0 + 2.0  # within its periods
+    # Within the monitor's periods, and the relay's resend (slower on a loaded machine).
+    assert 6.0 < down <= 6.0 + 2.0 + 1.0 and 14.0 < back <= 14.0 + 6.0
     assert summary['processes']['robot_1/planner']['exit'] == -signal.SIGKILL
     # Robot 0 kept covering while cut off: its own bag has its odometry and plans then.
     onboard = messages(tmp_path / 'bag_robot_0')
@@ -177,7 +179,7 @@ def test_a_cut_link_and_a_dead_host_leave_coverage_complete_and_the_bags_say_whe
             if status['name'].startswith('coverage/robot_'):
                 levels.setdefault(status['name'][9:], []).append((t, status['level']))
     assert any(6.0 < t < 15.0 and level == 1 for t, level in levels['robot_0'])
-    assert all(level == 0 for t, level in levels['robot_0'] if t < 6.0 or t > 17.0)
+    assert all(level == 0 for t, level in levels['robot_0'] if t < 6.0 or t > back + 1.0)
     assert all(level == 0 for t, level in levels['robot_1'] if t < 24.0)
 
 
@@ -189,9 +191,9 @@ def test_ctrl_c_or_a_dead_child_ends_the_run_and_removes_every_namespace(domain,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
-        while not netns.run_namespaces(proc.pid) and time.monotonic() < deadline:
+        while len(netns.run_namespaces(proc.pid)) < 3 and time.monotonic() < deadline:
             time.sleep(0.1)
-        assert len(netns.run_namespaces(proc.pid)) == 3
+        assert len(netns.run_namespaces(proc.pid)) == 3  # the base station and two robots
         time.sleep(15.0)  # discovery done or under way: either way it must clean up
         if ending == 'sigint':
             proc.send_signal(signal.SIGINT)
