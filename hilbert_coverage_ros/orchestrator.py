@@ -40,7 +40,7 @@ from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import (
     check_params_file, default_params_file, MAX_GRID_SIDE, MAX_ROBOTS, MAX_SIM_TIME_S,
     SwarmConfig)
-from hilbert_coverage_ros.swarm.hosts import parse_fault
+from hilbert_coverage_ros.swarm.faults import parse_fault
 from hilbert_coverage_ros.swarm.observer import format_summary, SwarmObserver, SwarmResult
 from hilbert_coverage_ros.swarm.plot import write_plot
 from hilbert_coverage_ros.swarm.runtimes import (

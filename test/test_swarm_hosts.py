@@ -30,7 +30,7 @@ import time
 from hilbert_coverage_ros import graph
 from hilbert_coverage_ros.runtime import conversions, msgs, netns
 from hilbert_coverage_ros.swarm import hosts
-from hilbert_coverage_ros.swarm.hosts import Fault, parse_fault
+from hilbert_coverage_ros.swarm.faults import Fault, parse_fault
 import pytest
 from ros_processes import domain_environment, kill_leftovers, python_module, random_domain_id
 from rosbags.rosbag2 import Reader

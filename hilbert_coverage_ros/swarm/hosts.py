@@ -22,12 +22,8 @@ starts). DDS goes unicast to static peers over UDP only, so every byte between h
 veth, where it is counted. Faults (links cut, hosts killed) happen on the sim clock.
 """
 
-from collections.abc import Sequence
-import contextlib
-from dataclasses import dataclass
 import os
 from pathlib import Path
-import signal
 import sys
 import tempfile
 import time
@@ -41,12 +37,13 @@ from hilbert_coverage_ros.graph import (
 from hilbert_coverage_ros.runtime import conversions, launch, msgs, netns, qos
 from hilbert_coverage_ros.runtime.launch import ProcessSpec
 from hilbert_coverage_ros.runtime.ros_swarm import (
-    drive_clock, RunOutcome, SimClockPublisher, wait_for_graph)
+    drive_clock, SimClockPublisher, wait_for_graph)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import SwarmConfig, write_overlay
+from hilbert_coverage_ros.swarm.faults import Faults, FLAGS
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
 from hilbert_coverage_ros.swarm.robot_host import (
-    LINK_HISTORY, LINK_ODOM_TOPIC, read_track, RELAY_EVERY, StampSlots, STEP)
+    LINK_HISTORY, LINK_ODOM_TOPIC, read_track, RELAY_EVERY, StampSlots)
 from hilbert_coverage_ros.swarm.ros_run import (
     missing_from_graph, node_args, ros_extra, ros_sections)
 from hilbert_coverage_ros.swarm.runtimes import RunOptions
@@ -61,31 +58,6 @@ MONITOR_LAG_S = 0.4
 # s, the oldest odometry the monitor takes: the relay resends up to LINK_HISTORY of them after a
 # cut, each as old as the cut is long.
 LINK_MAX_AGE_S = 2.0 * LINK_HISTORY * RELAY_EVERY * 0.02
-
-
-@dataclass(frozen=True)
-class Fault:
-    """A link cut (`--cut-link I@T:D`) or a host killed (`--kill-host I@T`), in sim seconds."""
-
-    kind: str  # 'cut' or 'kill'
-    robot: int
-    at_s: float
-    duration_s: float = 0.0
-
-
-def parse_fault(kind: str, text: str) -> Fault:
-    """Parse 'I@T:D' (kind 'cut') or 'I@T' (kind 'kill'); ValueError naming the flag."""
-    flag, form = ('--cut-link', 'I@T:D') if kind == 'cut' else ('--kill-host', 'I@T')
-    try:
-        robot, when = text.split('@')
-        at, duration = when.split(':') if kind == 'cut' else (when, '0')
-        fault = Fault(kind, int(robot), float(at), float(duration))
-    except ValueError:
-        raise ValueError(f'{flag} {text!r}: expected {form} (robot index, sim seconds)') from None
-    if fault.robot < 0 or not 0.0 <= fault.at_s < 1e6 or not 0.0 <= fault.duration_s < 1e6 \
-            or (kind == 'cut' and fault.duration_s <= 0.0):
-        raise ValueError(f'{flag} {text!r}: index >= 0, times in [0, 1e6) s, duration > 0')
-    return fault
 
 
 def clock_topic(robot: int) -> str:
@@ -213,61 +185,6 @@ def link_sections(sections: dict) -> dict:
     return sections
 
 
-class Faults:
-    """
-    Makes the run's faults when the sim clock reaches them and feeds every robot's clock.
-
-    A cut takes the robot's link down and up again; a kill ends every process of the robot's
-    host with SIGKILL (no clean stop: a dead onboard computer) and stops watching it.
-    """
-
-    def __init__(self, faults: Sequence[Fault], network: netns.Network,
-                 children: Sequence[launch.Child], watched: list) -> None:
-        """Plan the faults; `watched` is the list of children whose death ends the run."""
-        self.network = network
-        self.children = children
-        self.watched = watched
-        self.alive = list(range(len(network.robots)))
-        self.events: list = []
-        self.pending = sorted(
-            [(f.at_s, 'down' if f.kind == 'cut' else 'kill', f.robot) for f in faults]
-            + [(f.at_s + f.duration_s, 'up', f.robot) for f in faults if f.kind == 'cut'])
-        self.clocks = {}
-        for child in children:
-            if child.spec.stdin_pipe:
-                fd = child.process.stdin.fileno()
-                os.set_blocking(fd, False)
-                self.clocks[int(child.spec.name.split('/')[0].rsplit('_', 1)[1])] = fd
-
-    def on_step(self, now_ns: int) -> None:
-        """Pass the step to every live robot's clock; make the faults now due."""
-        data = STEP.pack(now_ns)
-        for robot in self.alive:
-            with contextlib.suppress(BlockingIOError, BrokenPipeError):
-                os.write(self.clocks[robot], data)
-        while self.pending and self.pending[0][0] * 1e9 <= now_ns:
-            at, what, robot = self.pending.pop(0)
-            if what == 'kill':
-                self.kill(robot)
-            elif robot in self.alive:
-                self.network.set_link(robot, what == 'up')
-            self.events.append({'t_s': round(now_ns * 1e-9, 3), 'robot': f'robot_{robot}',
-                                'event': {'down': 'link down', 'up': 'link up'}.get(
-                                    what, 'host killed')})
-
-    def kill(self, robot: int) -> None:
-        """End every process on robot `robot`'s host at once."""
-        name = self.network.robots[robot].name
-        for child in self.children:
-            if child.spec.name.startswith(name + '/'):
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(child.process.pid, signal.SIGKILL)
-                if child in self.watched:
-                    self.watched.remove(child)
-        if robot in self.alive:
-            self.alive.remove(robot)
-
-
 class MonitorClock:
     """
     The monitor's clock as its /swarm/poses stamps show it (the base station's back-pressure).
@@ -336,14 +253,13 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
     settings = options.clock
     for fault in options.faults:
         if fault.robot >= config.robots:
-            raise ValueError(f'--{fault.kind}: robot {fault.robot} is not one of '
+            raise ValueError(f'{FLAGS[fault.kind]}: robot {fault.robot} is not one of '
                              f'0..{config.robots - 1}')
     sections = link_sections(ros_sections(config))
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     cpu_start = time.process_time()
     children: list = []
-    outcome = RunOutcome(3, 'not started')
     faults: Optional[Faults] = None
     with tempfile.TemporaryDirectory(prefix='swarm_hosts_') as tmp_name, \
             netns.Network(config.robots) as network:
