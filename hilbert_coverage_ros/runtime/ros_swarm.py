@@ -37,9 +37,9 @@ if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects onl
     from hilbert_coverage_ros.runtime.stop import StopRequest
 
 POLL_PERIOD_S = 0.2  # s wall, how often children, coverage and the time limit are checked
-# s wall: while the clock waits, it repeats its time this often. /clock is best effort: over
-# UDP (the hosts runtime) a lost last step would leave a node behind, and the clock waiting
-# for it, for good.
+# s wall: while the clock waits, the hosts runtime has it repeat its time this often. /clock is
+# best effort: over UDP a lost last step would leave a node behind, and the clock waiting for it,
+# for good (shared memory on one host loses none).
 REPEAT_PERIOD_S = 0.1
 GRAPH_POLL_PERIOD_S = 0.25  # s wall, how often discovery is checked while starting
 
@@ -150,12 +150,14 @@ def wait_for_graph(session: 'RosSession', children: Sequence[Child],
 def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimClockPublisher,
                 lagging: Callable[[int], Optional[str]], covered: Callable[[], bool],
                 max_sim_time_s: float, settings: ClockSettings, stop: 'StopRequest',
-                on_step: Optional[Callable[[int], None]] = None) -> RunOutcome:
+                on_step: Optional[Callable[[int], None]] = None,
+                repeat_s: Optional[float] = None) -> RunOutcome:
     """
     Advance the sim clock at settings.rate until covered, the time limit, a death or a signal.
 
     lagging(t_ns) names a robot whose latest odometry is older than t_ns (the clock then
-    waits for it), or returns None. on_step(now_ns), if given, runs after every step and
+    waits for it), or returns None. With repeat_s, the time is published again every repeat_s
+    of wall time while the clock waits. on_step(now_ns), if given, runs after every step and
     every repeat (the hosts runtime passes the time on to the robots' hosts and makes its
     faults on time).
     """
@@ -175,7 +177,7 @@ def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimCloc
             elif now - last_advance > settings.stall_timeout_s:
                 return RunOutcome(3, f'{behind}: no odometry for {settings.stall_timeout_s:.0f}'
                                   ' s of wall time: the clock could not advance')
-            elif now - last_repeat > REPEAT_PERIOD_S:
+            elif repeat_s is not None and now - last_repeat > repeat_s:
                 clock.repeat()
                 if on_step is not None:
                     on_step(clock.now_ns)

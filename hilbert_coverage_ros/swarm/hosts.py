@@ -37,7 +37,7 @@ from hilbert_coverage_ros.graph import (
 from hilbert_coverage_ros.runtime import conversions, launch, msgs, netns, qos
 from hilbert_coverage_ros.runtime.launch import ProcessSpec
 from hilbert_coverage_ros.runtime.ros_swarm import (
-    drive_clock, SimClockPublisher, wait_for_graph)
+    drive_clock, REPEAT_PERIOD_S, SimClockPublisher, wait_for_graph)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import SwarmConfig, write_overlay
 from hilbert_coverage_ros.swarm.faults import Faults, FLAGS
@@ -298,7 +298,7 @@ def run_hosts(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> tu
                         session, watched, clock,
                         lambda t: slots.lagging(t, faults.alive) or monitor.lagging(t),
                         lambda: observer.covered, config.max_sim_time_s, settings, stop,
-                        on_step=faults.on_step)
+                        on_step=faults.on_step, repeat_s=REPEAT_PERIOD_S)
                     outcome.wall_s = time.monotonic() - clocked
                     at_end = network.link_bytes()
                 outcome.startup_s = startup
