@@ -37,6 +37,10 @@ if TYPE_CHECKING:  # runtime.ros imports rclpy; this module runs its objects onl
     from hilbert_coverage_ros.runtime.stop import StopRequest
 
 POLL_PERIOD_S = 0.2  # s wall, how often children, coverage and the time limit are checked
+# s wall: while the clock waits, the hosts runtime has it repeat its time this often. /clock is
+# best effort: over UDP a lost last step would leave a node behind, and the clock waiting for it,
+# for good (shared memory on one host loses none).
+REPEAT_PERIOD_S = 0.1
 GRAPH_POLL_PERIOD_S = 0.25  # s wall, how often discovery is checked while starting
 
 
@@ -75,8 +79,16 @@ class SimClockPublisher:
 
     def advance(self) -> None:
         """Step the clock once and publish it."""
-        self.now_ns += self.step_ns
+        self.publish(self.now_ns + self.step_ns)
+
+    def publish(self, now_ns: int) -> None:
+        """Set the clock to now_ns and publish it (a step when it follows another clock)."""
+        self.now_ns = now_ns
         self.steps += 1
+        self.repeat()
+
+    def repeat(self) -> None:
+        """Publish the current time again (not a step): /clock is best effort."""
         self._pub.publish(self._cls(clock=conversions.time_msg(self.now_ns)))
 
 
@@ -137,18 +149,22 @@ def wait_for_graph(session: 'RosSession', children: Sequence[Child],
 
 def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimClockPublisher,
                 lagging: Callable[[int], Optional[str]], covered: Callable[[], bool],
-                max_sim_time_s: float, settings: ClockSettings,
-                stop: 'StopRequest') -> RunOutcome:
+                max_sim_time_s: float, settings: ClockSettings, stop: 'StopRequest',
+                on_step: Optional[Callable[[int], None]] = None,
+                repeat_s: Optional[float] = None) -> RunOutcome:
     """
     Advance the sim clock at settings.rate until covered, the time limit, a death or a signal.
 
     lagging(t_ns) names a robot whose latest odometry is older than t_ns (the clock then
-    waits for it), or returns None.
+    waits for it), or returns None. With repeat_s, the time is published again every repeat_s
+    of wall time while the clock waits. on_step(now_ns), if given, runs after every step and
+    every repeat (the hosts runtime passes the time on to the robots' hosts and makes its
+    faults on time).
     """
     period = clock.step_ns * 1e-9 / settings.rate
     max_ns = int(round(max_sim_time_s * 1e9))
     start = time.monotonic()
-    next_tick = last_advance = next_poll = start
+    next_tick = last_advance = last_repeat = next_poll = start
     while True:
         now = time.monotonic()
         if now >= next_tick:
@@ -156,9 +172,16 @@ def drive_clock(session: 'RosSession', children: Sequence[Child], clock: SimCloc
             if behind is None:
                 clock.advance()
                 last_advance = now
+                if on_step is not None:
+                    on_step(clock.now_ns)
             elif now - last_advance > settings.stall_timeout_s:
                 return RunOutcome(3, f'{behind}: no odometry for {settings.stall_timeout_s:.0f}'
                                   ' s of wall time: the clock could not advance')
+            elif repeat_s is not None and now - last_repeat > repeat_s:
+                clock.repeat()
+                if on_step is not None:
+                    on_step(clock.now_ns)
+                last_repeat = now
             next_tick = max(next_tick + period, now - period)
         if now >= next_poll:
             next_poll = now + POLL_PERIOD_S

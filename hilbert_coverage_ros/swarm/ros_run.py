@@ -20,6 +20,7 @@ records the bag. It plans the child processes, waits until the graph is discover
 clock (runtime.ros_swarm) and stops every child in graph.STOP_WAVES order on every way out.
 """
 
+from collections.abc import Callable, Sequence
 import os
 from pathlib import Path
 import tempfile
@@ -43,6 +44,22 @@ def prepare() -> None:
     """Nothing to set up here: each node process gets its environment from launch."""
 
 
+def node_args(config: SwarmConfig, overlay_file: Path, verbose: bool = False) -> list:
+    """Return every node's --ros-args: the params file, the overlay, WARN unless verbose."""
+    ros_args = ['--ros-args', '--params-file', str(Path(config.params_file).resolve()),
+                '--params-file', str(Path(overlay_file).resolve())]
+    if not verbose:
+        ros_args += ['--log-level', 'WARN']
+    return ros_args
+
+
+def ros_sections(config: SwarmConfig) -> dict:
+    """Return the overlay of a run over DDS: the run's sections, every node on sim time."""
+    sections = run_sections(config)
+    sections.setdefault('/**', {})['use_sim_time'] = True
+    return sections
+
+
 def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False) -> list:
     """
     Return the child processes of the ros runtime, in start order.
@@ -51,10 +68,7 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
     monitor, then per robot the simulator, bridge, trajectory and planner, each its installed
     executable (launch.node_command) in its namespace with the params file and the overlay.
     """
-    ros_args = ['--ros-args', '--params-file', str(Path(config.params_file).resolve()),
-                '--params-file', str(Path(overlay_file).resolve())]
-    if not verbose:
-        ros_args += ['--log-level', 'WARN']
+    ros_args = node_args(config, overlay_file, verbose)
     plan = []
     if config.bag is not None:
         bag = str(Path(config.bag).resolve())
@@ -75,32 +89,41 @@ def process_plan(config: SwarmConfig, overlay_file: Path, verbose: bool = False)
     return plan
 
 
-def missing_from_graph(session: Any, config: SwarmConfig, recorder: Optional[str]) -> Any:
+def missing_from_graph(session: Any, config: SwarmConfig, recorders: dict,
+                       clock_of: Callable[[str], str] = lambda _node: CLOCK_TOPIC,
+                       edges: Optional[Sequence[tuple]] = None) -> Any:
     """
     Return a function naming the first node or endpoint not yet discovered (None: ready).
 
-    Ready: every node of the graph subscribed to /clock, every publisher and subscription of
-    the graph's topics in place (a node makes them after its start-up work: a planner loads
-    its policy), and the recorder (if any) subscribed to every topic.
+    Ready: every node of the graph subscribed to its clock (clock_of(fqn)), every publisher
+    and subscription of the edges (graph.edges unless given) in place (a node makes them after
+    its start-up work: a planner loads its policy), and each recorder ({fqn: topics, None for
+    every topic}) subscribed to its topics.
     """
     nodes = graph.node_names(config.robots)
-    edges = graph.edges(config.robots)
+    edges = graph.edges(config.robots) if edges is None else edges
 
     def missing() -> Optional[str]:
         found = session.node_names()
-        absent = [n for n in nodes + ([recorder] if recorder else []) if n not in found]
+        wanted = nodes + list(recorders) + [publisher for _, publisher, _ in edges]
+        absent = [n for n in wanted if n not in found]
         if absent:
             more = f' and {len(absent) - 1} more' if len(absent) > 1 else ''
             return f'node {absent[0]}{more}'
-        clock_subscribers = session.subscriber_nodes(CLOCK_TOPIC)
+        clock_subscribers: dict = {}
         for node in nodes:
-            if node not in clock_subscribers:
-                return f'{node} on {CLOCK_TOPIC}'
+            topic = clock_of(node)
+            if topic not in clock_subscribers:
+                clock_subscribers[topic] = session.subscriber_nodes(topic)
+            if node not in clock_subscribers[topic]:
+                return f'{node} on {topic}'
         for topic, publisher, subscribers in edges:
             if publisher not in session.publisher_nodes(topic):
                 return f'{publisher} publishing {topic}'
             readers = session.subscriber_nodes(topic)
-            for node in subscribers + ((recorder,) if recorder else ()):
+            recording = tuple(r for r, topics in recorders.items()
+                              if topics is None or topic in topics)
+            for node in subscribers + recording:
                 if node not in readers:
                     return f'{node} on {topic}'
         return None
@@ -120,8 +143,7 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
     from hilbert_coverage_ros.runtime.ros import RosSession  # imports rclpy
 
     launch.limit_discovery(os.environ)
-    sections = run_sections(config)
-    sections.setdefault('/**', {})['use_sim_time'] = True
+    sections = ros_sections(config)
     if config.bag is not None:
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = None
@@ -139,9 +161,10 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
             env = launch.child_environment()
             env[launch.EXECUTOR_ENV] = executor
             children = launch.start_children(plan, env=env)
-            outcome = wait_for_graph(session, children,
-                                     missing_from_graph(session, config, recorder), settings,
-                                     stop)
+            outcome = wait_for_graph(
+                session, children,
+                missing_from_graph(session, config, {recorder: None} if recorder else {}),
+                settings, stop)
             startup = time.monotonic() - started
             if outcome is None:
                 clocked = time.monotonic()
@@ -153,15 +176,22 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
         finally:
             launch.stop_in_waves(children, graph.STOP_WAVES)
             session.close()
+    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s,
+                          extra=ros_extra(outcome, settings, executor, cpu_start, children))
+    return result, observer, outcome
+
+
+def ros_extra(outcome: Any, settings: ClockSettings, executor: str, cpu_start: float,
+              children: Sequence[launch.Child]) -> dict:
+    """Return the JSON keys of a run over DDS (run_ros's docstring lists them)."""
     processes = {c.spec.name: {'pid': c.process.pid, 'exit': c.process.returncode,
                                'cpu_s': None if c.cpu_s is None else round(c.cpu_s, 2)}
                  for c in children}
-    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra={
-        'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
-        'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
-        'executor': executor,
-        'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2), 'processes': processes})
-    return result, observer, outcome
+    return {'runtime': 'ros', 'exit_code': outcome.code, 'outcome': outcome.message,
+            'startup_s': round(outcome.startup_s, 2), 'clock_rate': settings.rate,
+            'executor': executor,
+            'orchestrator_cpu_s': round(time.process_time() - cpu_start, 2),
+            'processes': processes}
 
 
 def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
@@ -169,7 +199,13 @@ def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
     if not msgs.rclpy_available():
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
-    result, observer, outcome = run_ros(config, options.clock, stop, options.verbose,
-                                        options.executor)
+    if options.faults and not options.hosts:
+        raise ValueError('--cut-link and --kill-host need --hosts')
+    if options.hosts:
+        from hilbert_coverage_ros.swarm import hosts
+        result, observer, outcome = hosts.run_hosts(config, options, stop)
+    else:
+        result, observer, outcome = run_ros(config, options.clock, stop, options.verbose,
+                                            options.executor)
     return RunEnd(result, observer, outcome.code,
                   f'swarm (ros): {outcome.message}' if outcome.code else None)
