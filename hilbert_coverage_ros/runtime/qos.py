@@ -47,14 +47,20 @@ SPECS = {
 }
 
 
+def _policy_name(policy: Any) -> str:
+    """Return a QoS policy's name in capitals: an enum member's name, or the text given."""
+    return str(getattr(policy, 'name', policy)).upper()
+
+
 def spec_of(profile: Any) -> QosSpec:
     """Return the QosSpec of a profile: a QosSpec, an rclpy QoSProfile, or a bare depth."""
     if isinstance(profile, QosSpec):
         return profile
     if isinstance(profile, int):
         return QosSpec(depth=profile, reliable=True, transient_local=False)
-    reliability = str(getattr(profile, 'reliability', 'RELIABLE')).upper()
-    durability = str(getattr(profile, 'durability', 'VOLATILE')).upper()
+    # rclpy's policies are IntEnums, whose str() is the number on Python 3.11+: read the name.
+    reliability = _policy_name(getattr(profile, 'reliability', 'RELIABLE'))
+    durability = _policy_name(getattr(profile, 'durability', 'VOLATILE'))
     return QosSpec(depth=int(profile.depth), reliable='BEST_EFFORT' not in reliability,
                    transient_local='TRANSIENT_LOCAL' in durability)
 
