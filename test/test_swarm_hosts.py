@@ -169,7 +169,8 @@ def test_a_cut_link_and_a_dead_host_leave_coverage_complete_and_the_bags_say_whe
     # Robot 0 kept covering while cut off: its own bag has its odometry and plans then.
     onboard = messages(tmp_path / 'bag_robot_0')
     stamps = [t for t, _ in onboard['/robot_0/odom']]
-    assert max(b - a for a, b in zip(stamps, stamps[1:], strict=False)) < 0.5
+    # 50 Hz of sim time; a loaded machine leaves gaps (0.84 s seen in a clean-clone CI run).
+    assert max(b - a for a, b in zip(stamps, stamps[1:], strict=False)) < 2.0
     assert any(6.0 < t < 14.0 for t, _ in onboard['/robot_0/waypoints'])
     # The base station's bag says when: robot_0 WARN (unreachable) in the cut, OK outside it.
     levels: dict = {}
