@@ -99,7 +99,21 @@ def domain():
     left = kill_leftovers(domain_id)
     after = set(netns.NETNS_DIR.iterdir()) if netns.NETNS_DIR.is_dir() else set()
     assert not left, f'processes left running in domain {domain_id}: {left}'
-    assert after == before, f'namespaces left: {sorted(after - before)}'
+    # Another suite's run on this machine (alive, in another domain) is not this test's leftover.
+    mine = sorted(path for path in after - before if not _other_live_run(path, domain_id))
+    assert mine == [], f'namespaces left: {mine}'
+
+
+def _other_live_run(path, domain_id: int) -> bool:
+    """Whether namespace `path` belongs to a live orchestrator of another test or domain."""
+    pid = path.name.split('-')[1]
+    if not pid.isdigit() or int(pid) == os.getpid():
+        return False
+    try:
+        environ = Path(f'/proc/{pid}/environ').read_bytes().split(b'\0')
+    except OSError:  # gone: it left its namespaces behind
+        return False
+    return f'ROS_DOMAIN_ID={domain_id}'.encode() not in environ
 
 
 def swarm(tmp_path: Path, *extra: str) -> list:
