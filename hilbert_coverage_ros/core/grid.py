@@ -15,11 +15,12 @@
 """Grid maps: shared cell conventions, cell <-> metric transforms, generation and BFS."""
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, shortest_path
+from scipy.sparse.csgraph import breadth_first_order, connected_components, shortest_path
 
 # Action indices shared by the environment, the baselines, the policies and the planner.
 # Grids are [row, col] with x = col and y = row; row 0 lies at the map origin (as in a
@@ -61,14 +62,37 @@ class GridMap:
     reward_mask: np.ndarray  # bool [row, col]; reward-zone cells (a subset of free cells)
     resolution: float = 1.0  # m, side of one cell
     origin: tuple = (0.0, 0.0)  # m, map-frame (x, y) of the outer corner of cell (0, 0)
+    # Borders a robot may cross, for maps coarsened from a finer one (core.coarsen): bool
+    # [row, col - 1] between (row, col) and (row, col + 1), and [row - 1, col] between (row, col)
+    # and (row + 1, col). None: every border between two free cells is open.
+    open_east: Optional[np.ndarray] = None
+    open_north: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
-        """Refuse a cell geometry whose cell indices would overflow (see check_resolution)."""
+        """Refuse a cell geometry whose cell indices would overflow, or misshapen borders."""
         check_resolution(self.resolution)
         if len(self.origin) != 2:
             raise ValueError(f'origin must be (x, y), got {self.origin!r}')
         for axis, value in zip('xy', self.origin, strict=True):
             check_coordinate(value, f'origin {axis}')
+        height, width = np.shape(self.free_mask)
+        for name, shape in (('open_east', (height, width - 1)),
+                            ('open_north', (height - 1, width))):
+            value = getattr(self, name)
+            if value is not None and np.shape(value) != shape:
+                raise ValueError(f'{name} must have shape {shape}, got {np.shape(value)}')
+
+    @property
+    def borders(self) -> 'Borders':
+        """Return the borders a robot may cross: both cells free and the border open."""
+        free = np.asarray(self.free_mask, dtype=bool)
+        east = free[:, :-1] & free[:, 1:]
+        north = free[:-1, :] & free[1:, :]
+        if self.open_east is not None:
+            east &= np.asarray(self.open_east, dtype=bool)
+        if self.open_north is not None:
+            north &= np.asarray(self.open_north, dtype=bool)
+        return Borders(east=east, north=north)
 
     @property
     def height(self) -> int:
@@ -79,6 +103,44 @@ class GridMap:
     def width(self) -> int:
         """Return the number of columns."""
         return int(self.free_mask.shape[1])
+
+
+@dataclass(frozen=True)
+class Borders:
+    """The borders between 4-neighbour cells a robot may cross (the one move rule)."""
+
+    east: np.ndarray  # bool [row, col - 1]: (row, col) <-> (row, col + 1)
+    north: np.ndarray  # bool [row - 1, col]: (row, col) <-> (row + 1, col)
+
+    @classmethod
+    def of(cls, free_mask: np.ndarray, borders: Optional['Borders'] = None) -> 'Borders':
+        """Return `borders`, or every border between two free cells of `free_mask` when None."""
+        if borders is not None:
+            return borders
+        return GridMap(free_mask=free_mask, reward_mask=free_mask).borders
+
+    def moves(self) -> np.ndarray:
+        """
+        Return bool [row, col, action]: the ACTION_DELTAS move from the cell is allowed.
+
+        STAY is allowed on every cell with an open border or none; moves N, S, E, W only across
+        an open border (so only from a free cell onto a free cell).
+        """
+        height, width = self.east.shape[0], self.north.shape[1]
+        out = np.zeros((height, width, len(ACTION_NAMES)), dtype=bool)
+        out[:-1, :, 0] = self.north  # N: to the next row
+        out[1:, :, 1] = self.north  # S
+        out[:, :-1, 2] = self.east  # E: to the next column
+        out[:, 1:, 3] = self.east  # W
+        out[:, :, STAY] = True
+        return out
+
+
+def open_moves(grid_map: GridMap) -> np.ndarray:
+    """Return bool [row, col, action]: which moves the map allows (Borders.moves), STAY on free."""
+    moves = grid_map.borders.moves()
+    moves[:, :, STAY] = np.asarray(grid_map.free_mask, dtype=bool)
+    return moves
 
 
 def cell_to_point(cells: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> np.ndarray:
@@ -102,9 +164,21 @@ def point_to_cell(points: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> n
     return np.clip(cells, -_MAX_CELL_INDEX, _MAX_CELL_INDEX).astype(np.int64)
 
 
-def free_components(free_mask: np.ndarray) -> tuple:
-    """Label the 4-connected components of the free cells: (labels [row, col], count)."""
-    labels, count = ndimage.label(np.asarray(free_mask, dtype=bool))
+def free_components(free_mask: np.ndarray, borders: Optional[Borders] = None) -> tuple:
+    """
+    Label the connected components of the free cells: (labels [row, col], count).
+
+    Labels run 1..count, 0 on obstacles; cells are connected through `borders` (default:
+    4-neighbours).
+    """
+    free = np.asarray(free_mask, dtype=bool)
+    if borders is None:
+        labels, count = ndimage.label(free)
+        return labels, int(count)
+    graph, node = grid_graph(free, borders)
+    count, node_labels = connected_components(graph, directed=False)
+    labels = np.zeros(free.shape, dtype=np.int32)
+    labels[free] = node_labels + 1
     return labels, int(count)
 
 
@@ -200,18 +274,21 @@ def _single_cell_keeps_connected(free: np.ndarray, x: int, y: int) -> bool:
     return free_components(free)[1] == 1
 
 
-def grid_graph(free_mask: np.ndarray) -> tuple:
+def grid_graph(free_mask: np.ndarray, borders: Optional[Borders] = None) -> tuple:
     """
-    Return the 4-connected free cells as a graph: (CSR adjacency, node number per cell).
+    Return the free cells as a graph: (CSR adjacency, node number per cell).
 
     Node k is the k-th free cell in row-major order; the node grid holds -1 on obstacles.
+    Edges join 4-neighbours across the open `borders` (default: every pair of free cells).
     """
     free = np.asarray(free_mask, dtype=bool)
+    open_borders = Borders.of(free, borders)
     node = np.full(free.shape, -1, dtype=np.int64)
     node[free] = np.arange(int(free.sum()))
     pairs = []
-    for a, b in ((node[:, :-1], node[:, 1:]), (node[:-1, :], node[1:, :])):
-        keep = (a >= 0) & (b >= 0)
+    for a, b, keep in ((node[:, :-1], node[:, 1:], open_borders.east),
+                       (node[:-1, :], node[1:, :], open_borders.north)):
+        keep = keep & (a >= 0) & (b >= 0)
         pairs.append((a[keep], b[keep]))
     src = np.concatenate([p[0] for p in pairs] + [p[1] for p in pairs])
     dst = np.concatenate([p[1] for p in pairs] + [p[0] for p in pairs])
@@ -229,11 +306,11 @@ def _check_cell(free: np.ndarray, cell, name: str) -> tuple:
     return x, y
 
 
-def bfs_distances(free_mask: np.ndarray, start) -> np.ndarray:
+def bfs_distances(free_mask: np.ndarray, start, borders: Optional[Borders] = None) -> np.ndarray:
     """BFS step distances [row, col] from the free cell `start` (x, y); -1 where unreachable."""
     free = np.asarray(free_mask, dtype=bool)
     x, y = _check_cell(free, start, 'start')
-    graph, node = grid_graph(free)
+    graph, node = grid_graph(free, borders)
     dist_nodes = shortest_path(graph, method='D', unweighted=True, indices=int(node[y, x]))
     out = np.full(free.shape, -1, dtype=np.int64)
     reached = np.isfinite(dist_nodes)
@@ -241,16 +318,16 @@ def bfs_distances(free_mask: np.ndarray, start) -> np.ndarray:
     return out
 
 
-def bfs_path(free_mask: np.ndarray, start, goal) -> np.ndarray:
+def bfs_path(free_mask: np.ndarray, start, goal, borders: Optional[Borders] = None) -> np.ndarray:
     """
-    Shortest 4-connected path over free cells, start and goal included, as (N, 2) (x, y).
+    Shortest path over free cells across open `borders`, start and goal included, (N, 2) (x, y).
 
     Raises ValueError when start or goal is not free or the goal cannot be reached.
     """
     free = np.asarray(free_mask, dtype=bool)
     sx, sy = _check_cell(free, start, 'start')
     gx, gy = _check_cell(free, goal, 'goal')
-    graph, node = grid_graph(free)
+    graph, node = grid_graph(free, borders)
     _, pred = breadth_first_order(graph, int(node[gy, gx]), directed=True,
                                   return_predecessors=True)
     cells = np.flatnonzero(free)
