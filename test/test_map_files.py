@@ -100,3 +100,25 @@ def test_a_cell_geometry_that_would_overflow_the_cell_index_is_refused(tmp_path)
                     .replace('[0.0, 0.0, 0.0]', '[1.0e+308, 0.0, 0.0]'))
     with pytest.raises(ValueError, match='origin x'):
         map_files.load_map(path)
+
+
+def test_occupancy_keeps_unknown_and_round_trips(tmp_path):
+    # 0 free, 1 occupied, 2 unknown; map_saver's 205 must read back as unknown, not free.
+    codes = np.random.default_rng(3).integers(0, 3, size=(9, 6))
+    image = map_files.OccupancyImage(free=codes == 0, occupied=codes == 1, resolution=0.05,
+                                     origin=(-1.5, 2.0))
+    map_files.save_occupancy(image, tmp_path / 'fine.yaml')
+    back = map_files.load_occupancy(tmp_path / 'fine.yaml')
+    assert np.array_equal(back.free, codes == 0)
+    assert np.array_equal(back.occupied, codes == 1)
+    assert np.array_equal(back.unknown, codes == 2)
+    assert back.resolution == 0.05 and back.origin == (-1.5, 2.0)
+    assert np.array_equal(map_files.load_map(tmp_path / 'fine.yaml').free_mask, codes == 0)
+
+
+def test_unknown_pixels_of_a_nav2_file_are_not_free(tmp_path):
+    # map_saver writes unknown as 205; with free_thresh 0.196 it stays unknown.
+    path = write_ascii_map(tmp_path, [[254, 205, 0]], free_thresh=0.196)
+    image = map_files.load_occupancy(path)
+    assert image.free.tolist() == [[True, False, False]]
+    assert image.occupied.tolist() == [[False, False, True]]
