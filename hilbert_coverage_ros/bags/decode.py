@@ -153,7 +153,12 @@ def free_mask_from_occupancy(data: np.ndarray, width: int, height: int) -> np.nd
 
 
 def map_from_occupancy(raw: bytes) -> grid.GridMap:
-    """Grid geometry and free cells of a CDR nav_msgs/OccupancyGrid (ValueError if bad)."""
+    """
+    Grid geometry and free cells of a CDR nav_msgs/OccupancyGrid (ValueError if bad).
+
+    An OccupancyGrid holds no borders, so a wall that parts two free cells of a coarsened map
+    (`GridMap.open_east` / `open_north`) is not in it: every border between free cells is open.
+    """
     msg = _deserialize(raw, OCCUPANCY_GRID)
     info = msg.info
     if not 0.0 < info.resolution < math.inf:

@@ -17,12 +17,13 @@
 
 **Actions**: ``grid.ACTION_DELTAS`` (0 N +y, 1 S -y, 2 E +x, 3 W -x, 4 stay).
 
-**Moves and collisions** (all agents move simultaneously): a move into an obstacle or outside
-the map is blocked. Among agents moving into the same cell the lowest agent index wins; the
-others stay. Two agents trading places (a swap) both stay. A move into a cell whose occupant
-stays (for any of these reasons, resolved to a fixed point) is cancelled too. Agents may follow
-one another, including round a cycle of three or more. So no two agents ever share a cell. Every
-move that does not happen earns the blocked penalty.
+**Moves and collisions** (all agents move simultaneously): a move into an obstacle, outside the map
+or across a closed border (`GridMap.open_east` / `open_north`; the one move rule,
+`core.grid.open_moves`) is blocked. Among agents moving into the same cell the lowest agent index
+wins; the others stay. Two agents trading places (a swap) both stay. A move into a cell whose
+occupant stays (for any of these reasons, resolved to a fixed point) is cancelled too. Agents may
+follow one another, including round a cycle of three or more. So no two agents ever share a cell.
+Every move that does not happen earns the blocked penalty.
 
 **Reward** per agent and step (``EnvConfig``): ``-step_cost``; ``-blocked_penalty`` for a move
 that did not happen; ``+new_cell_reward`` for entering a cell no agent visited before;
@@ -75,6 +76,7 @@ class CoverageCore:
     State is kept in flat arrays over all envs' padded grids (env b owns flat cells
     ``b * cells_per_env ... (b + 1) * cells_per_env``; the padding is ``view_size // 2`` cells of
     obstacle). Public arrays: ``pos`` (B * N,) flat cell of each agent (slot ``b * N + i``),
+    ``moves`` (B * cells_per_env * NUM_ACTIONS,) the allowed moves (`can_move`),
     ``counter`` (the `VisitCounter` of all envs' cells, env b its robot b; see `visits`,
     `visit_counts`, `first_visit_times`, `covered`, `total_visits`), ``t`` (B,) steps taken,
     ``horizon``, ``free_count``, ``done`` (B,) finished and frozen (only without auto-reset).
@@ -133,6 +135,7 @@ class CoverageCore:
         self.offsets = window_offsets(config.view_size, self.row)
         self.deltas = _action_deltas(self.row)
         self.obstacle = np.ones(b * s, dtype=np.uint8)
+        self.moves = np.zeros(b * s * NUM_ACTIONS, dtype=bool)
         self.state = np.zeros(b * s, dtype=np.uint8)
         self.counter = VisitCounter(b * s, robots=b, time_dtype=np.int64,  # times in steps
                                     in_time_order=True)
@@ -172,6 +175,7 @@ class CoverageCore:
             self.layouts[b] = layout
             cells = slice(b * s, (b + 1) * s)
             self.obstacle[cells] = layout.obstacle_pad
+            self.moves[b * s * NUM_ACTIONS:(b + 1) * s * NUM_ACTIONS] = layout.moves_pad
             self.state[cells] = layout.obstacle_pad | (layout.reward_pad * REWARD_BIT)
             self.counter.reset(cells, b)
             self.occupant[cells] = -1
@@ -226,7 +230,7 @@ class CoverageCore:
             move[self.done[self.slot_env]] = 0
         target = pos + move
         wants = move != 0
-        moving = wants & (self.obstacle[target] == 0)
+        moving = wants & self.can_move(pos, act)
         mv = np.flatnonzero(moving)
         tgt = target[mv]
         # Contention: the lowest slot moving into a cell wins it.
@@ -334,6 +338,10 @@ class CoverageCore:
         return self._guide_cache
 
     # ------------------------------------------------------------------ views
+
+    def can_move(self, flat: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Tell whether each action from flat cells (broadcast) is allowed (the move rule)."""
+        return self.moves[flat * NUM_ACTIONS + actions]
 
     def is_visited(self, flat: np.ndarray) -> np.ndarray:
         """Tell whether flat cells (any shape) have been visited by any agent."""

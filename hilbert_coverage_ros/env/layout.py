@@ -30,7 +30,13 @@ _SHIFTS = np.arange(len(CHANNELS), dtype=np.uint8)[:, None]
 
 
 class MapLayout:
-    """One map prepared for the core: padded flat arrays, Hilbert order and the BFS graph."""
+    """
+    One map prepared for the core: padded flat arrays, Hilbert order, moves and the BFS graph.
+
+    Moves, the BFS graph and the components all follow the map's borders (the one move rule,
+    `core.grid.open_moves`): ``moves_pad`` [cell * NUM_ACTIONS + action] tells whether the
+    action from a padded cell is allowed (STAY on free cells only).
+    """
 
     def __init__(self, grid_map: GridMap, pad: int) -> None:
         """Pad `grid_map` by `pad` cells of obstacle on every side and precompute its tables."""
@@ -44,8 +50,8 @@ class MapLayout:
         self.size = (self.height + 2 * pad) * self.row  # padded cells
         self.indexer = HilbertIndexer(free)
         self.free_count = len(self.indexer)
-        padded_free = np.zeros((self.height + 2 * pad, self.row), dtype=bool)
-        padded_free[pad:pad + self.height, pad:pad + self.width] = free
+        padded = padded_map(grid_map, pad)
+        padded_free = padded.free_mask
         self.free_pad = padded_free.ravel()
         self.obstacle_pad = (~self.free_pad).astype(np.uint8)
         reward = np.zeros_like(padded_free)
@@ -58,12 +64,14 @@ class MapLayout:
         self.hindex_pad = np.zeros(self.size, dtype=np.float32)
         scale = 1.0 / (self.free_count - 1) if self.free_count > 1 else 0.0
         self.hindex_pad[self.order] = np.arange(self.free_count) * scale
-        graph, node = grid.grid_graph(padded_free)
+        borders = padded.borders
+        self.moves_pad = grid.open_moves(padded).reshape(-1)
+        graph, node = grid.grid_graph(padded_free, borders)
         self.graph = graph
         self.node_of = node.ravel()
         self.lin_of_node = np.flatnonzero(self.free_pad)
         self.move_of = _delta_action(np.arange(-self.row - 1, self.row + 2), self.row)
-        labels, _ = grid.free_components(padded_free)
+        labels, _ = grid.free_components(padded_free, borders)
         self.component = labels.ravel().astype(np.int32)
 
     def cell_lin(self, cells: np.ndarray) -> np.ndarray:
@@ -84,6 +92,20 @@ class MapLayout:
     def move_action(self, diff: np.ndarray) -> np.ndarray:
         """Return the action moving by padded flat offset `diff` (N, S, E, W); STAY otherwise."""
         return self.move_of[np.clip(diff, -self.row - 1, self.row + 1) + self.row + 1]
+
+
+def padded_map(grid_map: GridMap, pad: int) -> GridMap:
+    """
+    Return the free cells and borders of `grid_map` inside `pad` cells of obstacle on each side.
+
+    Only what moves depend on is carried (no reward zones, unit cells at the origin).
+    """
+    free = np.pad(np.asarray(grid_map.free_mask, dtype=bool), pad)
+    borders = {}
+    for name in ('open_east', 'open_north'):
+        value = getattr(grid_map, name)
+        borders[name] = None if value is None else np.pad(np.asarray(value, dtype=bool), pad)
+    return GridMap(free_mask=free, reward_mask=np.zeros_like(free), **borders)
 
 
 def _delta_action(diff: np.ndarray, row: int) -> np.ndarray:

@@ -103,7 +103,8 @@ class PlannerNode:
         indexer = HilbertIndexer(self.map.free_mask)
         self.planner = RobotPlanner(
             self.map.free_mask, make_action_source(p.policy, self.map, indexer, p.policy_seed),
-            horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s)
+            horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s,
+            borders=self.map.borders)
         self.waypoints_pub = node.create_publisher(msgs.Path, WAYPOINTS_TOPIC, qos.PLAN)
         node.create_subscription(msgs.Odometry, ODOM_TOPIC,
                                  guarded(node, ODOM_TOPIC, self.on_odom), qos.SENSOR)

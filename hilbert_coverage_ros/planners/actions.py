@@ -42,6 +42,7 @@ class PolicyActions:
         self.policy = policy
         self.config = env.EnvConfig().with_observation_spec(policy.observation_spec)
         self.grid_map = grid_map
+        self.borders = grid_map.borders  # the curve-guided feature's BFS crosses only these
         self.indexer = indexer
         self.pointer: Optional[int] = None
         self.other_agents: Optional[np.ndarray] = None
@@ -54,7 +55,8 @@ class PolicyActions:
             if self.pointer is None:
                 self.pointer = int(self.indexer.rank[y, x])
             curve_action, self.pointer = curve_guided_action(
-                self.grid_map.free_mask, visited, self.indexer.cells, (x, y), self.pointer)
+                self.grid_map.free_mask, visited, self.indexer.cells, (x, y), self.pointer,
+                self.borders)
         hilbert_index = self.indexer.index(x, y) if self.config.hilbert_index_obs else None
         return env.build_observation(
             self.config, self.grid_map.free_mask, visited, (x, y),

@@ -71,8 +71,8 @@ class Unjam:
 
     The collision rule cancels swaps and moves into a cell whose occupant stays, so two agents
     heading for each other's cells would wait forever. An agent that wanted to move but did not
-    takes, with probability 1/2, a random move into a free neighbour no agent stands in (what it
-    senses in its own window), then resumes its plan.
+    takes, with probability 1/2, a random move it may make (core.can_move) into a neighbour no
+    agent stands in (what it senses in its own window), then resumes its plan.
     """
 
     def __init__(self, seed: int) -> None:
@@ -89,8 +89,9 @@ class Unjam:
             jammed &= self.rng.random(len(pos)) < 0.5
             slots = np.flatnonzero(jammed)
             if slots.size:
-                nbr = pos[slots, None] + core.deltas[None, :4]
-                ok = (core.obstacle[nbr] == 0) & (core.occupant[nbr] < 0)
+                moves = np.arange(4)
+                nbr = pos[slots, None] + core.deltas[None, moves]
+                ok = core.can_move(pos[slots, None], moves[None, :]) & (core.occupant[nbr] < 0)
                 score = np.where(ok, self.rng.random(ok.shape), -1.0)
                 pick = score.argmax(axis=1)
                 act = act.copy()

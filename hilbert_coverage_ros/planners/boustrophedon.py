@@ -48,4 +48,5 @@ class Boustrophedon(OrderSweep):
         layout = MapLayout(grid_map, pad=0)
         flat = boustrophedon_order(layout)
         return OrderActions(grid_map.free_mask,
-                            np.stack([flat % layout.row, flat // layout.row], axis=1))
+                            np.stack([flat % layout.row, flat // layout.row], axis=1),
+                            grid_map.borders)

@@ -17,9 +17,10 @@ The curve-guided action: follow a cell order to the next unvisited cell, batched
 
 Each agent keeps a pointer into the obstacle-aware Hilbert order, starting at its start cell, and
 moves toward the first cell at or after the pointer (cyclically) that no agent has visited yet,
-directly when it is 4-adjacent and along a BFS shortest path otherwise. `CurveGuide` acts on a
-`CoverageCore` (duck-typed, so this module does not import the env package that uses it);
-`curve_guided_action` is the same rule on plain masks.
+directly when it is 4-adjacent across an open border and along a BFS shortest path otherwise
+(moves, paths and components follow the map's borders, `core.grid.open_moves`). `CurveGuide`
+acts on a `CoverageCore` (duck-typed, so this module does not import the env package that uses
+it); `curve_guided_action` is the same rule on plain masks.
 """
 
 from collections.abc import Callable
@@ -41,10 +42,10 @@ class CurveGuide:
     Each agent (slot) has a pointer into its env's order; `actions()` moves the pointer to the
     first cell at or after it (cyclically) that no agent has visited and that lies in the agent's
     connected component, and returns the move toward that cell: the direct move when it is
-    4-adjacent, else the first step of a BFS shortest path (a per-agent table of moves toward
-    its target, rebuilt only when the target changes). All of it is batched over agents; only
-    table rebuilds loop. `order_of(layout)` gives an env's order as padded flat indices
-    (default: the obstacle-aware Hilbert order).
+    4-adjacent across an open border, else the first step of a BFS shortest path (a per-agent table
+    of moves toward its target, rebuilt only when the target changes). All of it is batched over
+    agents; only table rebuilds loop. `order_of(layout)` gives an env's order as padded flat
+    indices (default: the obstacle-aware Hilbert order).
     """
 
     def __init__(self, core: 'CoverageCore',
@@ -127,19 +128,20 @@ class CurveGuide:
         return found
 
     def _two_step(self, pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """First move of a two-move path pos -> target through a free cell; STAY if none."""
-        row = self.core.row
+        """First move of a two-move path pos -> target across open borders; STAY if none."""
+        row, can_move = self.core.row, self.core.can_move
         dy, dx = np.divmod(target, row)
         py, px = np.divmod(pos, row)
         dy, dx = dy - py, dx - px
         act = np.full(len(pos), STAY, dtype=np.int64)
         near = (np.abs(dx) + np.abs(dy)) == 2
-        obstacle = self.core.obstacle
         for step_x, step_y in ((np.sign(dx), 0 * dy), (0 * dx, np.sign(dy))):
             flat = step_y * row + step_x
             ok = near & (flat != 0) & (act == STAY)
-            ok &= obstacle[np.where(ok, pos + flat, pos)] == 0
-            act[ok] = self._move_action(flat[ok])
+            first = self._move_action(flat)
+            middle = np.where(ok, pos + flat, pos)
+            ok &= can_move(pos, first) & can_move(middle, self._move_action(target - middle))
+            act[ok] = first[ok]
         return act
 
     def actions(self) -> np.ndarray:
@@ -149,7 +151,7 @@ class CurveGuide:
         pos = core.pos
         diff = target - pos
         act = self._move_action(diff).astype(np.int64)
-        act[target < 0] = STAY
+        act[(target < 0) | ~core.can_move(pos, act)] = STAY  # a closed border: go round
         far = np.flatnonzero((act == STAY) & (target >= 0))
         if far.size:
             # Two cells away: a free middle cell (or corner of a diagonal) gives a shortest path.
@@ -168,26 +170,27 @@ class CurveGuide:
 
 
 def curve_guided_action(free_mask: np.ndarray, visited: np.ndarray, order_cells: np.ndarray,
-                        cell, pointer: int) -> tuple:
+                        cell, pointer: int, borders: Optional[grid.Borders] = None) -> tuple:
     """
     One agent's curve-guided action on plain masks: returns (action, new pointer).
 
     `order_cells` is the (F, 2) order (e.g. `HilbertIndexer.cells`), `pointer` the agent's
     position in it. The target is the first cell at or after `pointer` (cyclically) that is
-    unvisited and reachable; the action is the first move of a BFS shortest path to it (stay,
-    with the pointer unchanged, when no such cell is left). Same rule as `CurveGuide`.
+    unvisited and reachable; the action is the first move of a BFS shortest path to it across
+    the open `borders` (`GridMap.borders`; default every border between free cells), stay with
+    the pointer unchanged when no such cell is left. Same rule as `CurveGuide`.
     """
     free = np.asarray(free_mask, dtype=bool)
     seen = np.asarray(visited, dtype=bool)
     cells = np.asarray(order_cells, dtype=np.int64)
     x, y = (int(v) for v in np.asarray(cell).reshape(2))
-    dist = grid.bfs_distances(free, (x, y))
+    dist = grid.bfs_distances(free, (x, y), borders)
     ranks = (int(pointer) + np.arange(len(cells))) % len(cells)
     # The agent's own cell counts as visited: it stands there.
     ok = ~seen[cells[ranks, 1], cells[ranks, 0]] & (dist[cells[ranks, 1], cells[ranks, 0]] > 0)
     if not ok.any():
         return STAY, int(pointer)
     p = int(ranks[ok.argmax()])
-    path = grid.bfs_path(free, (x, y), cells[p])
+    path = grid.bfs_path(free, (x, y), cells[p], borders)
     step = path[1] - path[0]
     return int(np.flatnonzero((ACTION_DELTAS == step).all(axis=1))[0]), p

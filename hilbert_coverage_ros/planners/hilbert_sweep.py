@@ -35,4 +35,4 @@ class HilbertSweep(OrderSweep):
     def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
                       seed: int = 0) -> ActionSource:
         """Follow the obstacle-aware Hilbert order `indexer` gives `grid_map`."""
-        return OrderActions(grid_map.free_mask, indexer.cells)
+        return OrderActions(grid_map.free_mask, indexer.cells, grid_map.borders)

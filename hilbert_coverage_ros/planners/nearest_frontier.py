@@ -14,7 +14,9 @@
 
 """The nearest-frontier baseline: each agent heads for its closest unvisited cell."""
 
-from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap, STAY
+from typing import Optional
+
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, Borders, GridMap, STAY
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env import CoverageCore
 from hilbert_coverage_ros.planners.base import ActionSource, Baseline, Unjam
@@ -27,9 +29,10 @@ class NearestFrontier(Baseline):
     """
     Each agent goes to its closest unvisited cell (BFS distance) of the shared visited grid.
 
-    An unvisited 4-neighbour is taken directly (the last direction first, then N, S, E, W);
-    otherwise the agent keeps its target until someone visits it, then picks the closest
-    unvisited cell again. Agents may pick the same target: they do not communicate.
+    An unvisited 4-neighbour across an open border is taken directly (the last direction first,
+    then N, S, E, W); otherwise the agent keeps its target until someone visits it, then picks
+    the closest unvisited cell again (BFS across open borders, the map's `MapLayout.graph`).
+    Agents may pick the same target: they do not communicate.
     """
 
     name = 'frontier'
@@ -49,8 +52,9 @@ class NearestFrontier(Baseline):
     def act(self, core: CoverageCore) -> np.ndarray:
         """Pick each agent's move."""
         pos = core.pos
-        neighbours = pos[:, None] + core.deltas[None, :4]
-        open_new = (core.obstacle[neighbours] == 0) & ~core.is_visited(neighbours)
+        moves = np.arange(4)
+        neighbours = pos[:, None] + core.deltas[None, moves]
+        open_new = core.can_move(pos[:, None], moves[None, :]) & ~core.is_visited(neighbours)
         last_ok = (self.last < 4) & open_new[np.arange(len(pos)), np.minimum(self.last, 3)]
         first_open = np.where(open_new.any(axis=1), open_new.argmax(axis=1), STAY)
         act = np.where(last_ok, self.last, first_open)
@@ -69,7 +73,7 @@ class NearestFrontier(Baseline):
     def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
                       seed: int = 0) -> ActionSource:
         """Head for the nearest unvisited cell of `grid_map`."""
-        return FrontierActions(grid_map.free_mask)
+        return FrontierActions(grid_map.free_mask, grid_map.borders)
 
     def _retarget(self, core: CoverageCore, slot: int) -> None:
         b = slot // core.num_agents
@@ -91,13 +95,14 @@ class NearestFrontier(Baseline):
 class FrontierActions:
     """An ActionSource without learning: the first move toward the nearest unvisited cell."""
 
-    def __init__(self, free_mask: np.ndarray) -> None:
-        """Move over `free_mask`."""
+    def __init__(self, free_mask: np.ndarray, borders: Optional[Borders] = None) -> None:
+        """Move over `free_mask` across the open `borders` (default: all between free cells)."""
         self.free_mask = np.asarray(free_mask, dtype=bool)
+        self.borders = borders
 
     def __call__(self, visited: np.ndarray, cell: np.ndarray) -> int:
         """Return the first move of a BFS route to the nearest unvisited cell (stay if none)."""
-        route = route_to_nearest_unvisited(self.free_mask, visited, cell)
+        route = route_to_nearest_unvisited(self.free_mask, visited, cell, self.borders)
         if not len(route):
             return STAY
         step = route[0] - np.asarray(cell, dtype=np.int64)

@@ -16,6 +16,7 @@
 
 from typing import Optional
 
+from hilbert_coverage_ros.core.grid import Borders
 from hilbert_coverage_ros.env import CoverageCore, MapLayout
 from hilbert_coverage_ros.planners.base import Baseline, Unjam
 from hilbert_coverage_ros.planners.curve_guide import curve_guided_action, CurveGuide
@@ -50,10 +51,11 @@ class OrderSweep(Baseline):
     """
     Partition a cell order into N contiguous segments and sweep each with one agent.
 
-    Segments are assigned to agents by minimum total BFS distance from the agents' cells to the
-    segment starts. An agent moves toward the next unvisited cell of the order from its
-    pointer (directly when adjacent, else by BFS); once its segment is done it carries on along
-    the order into the following segments (cyclically), which helps the agents still sweeping.
+    Segments are assigned to agents by minimum total BFS distance (across open borders) from the
+    agents' cells to the segment starts. An agent moves toward the next unvisited cell of the order
+    from its pointer (directly when adjacent, else by BFS); once its segment is done it carries on
+    along the order into the following segments (cyclically), which helps the agents still
+    sweeping.
     """
 
     name = 'order_sweep'
@@ -95,9 +97,11 @@ class OrderActions:
     segment of the order, as OrderSweep assigns them.
     """
 
-    def __init__(self, free_mask: np.ndarray, order_cells: np.ndarray) -> None:
-        """Follow `order_cells` ((F, 2) x, y: every free cell of `free_mask` once)."""
+    def __init__(self, free_mask: np.ndarray, order_cells: np.ndarray,
+                 borders: Optional[Borders] = None) -> None:
+        """Follow `order_cells` ((F, 2) x, y: each free cell once), moving across `borders`."""
         self.free_mask = np.asarray(free_mask, dtype=bool)
+        self.borders = borders
         self.order_cells = np.asarray(order_cells, dtype=np.int64)
         self.rank = np.full(self.free_mask.shape, -1, dtype=np.int64)
         self.rank[self.order_cells[:, 1], self.order_cells[:, 0]] = np.arange(len(order_cells))
@@ -109,5 +113,5 @@ class OrderActions:
         if self.pointer is None:
             self.pointer = int(self.rank[y, x])
         action, self.pointer = curve_guided_action(
-            self.free_mask, visited, self.order_cells, (x, y), self.pointer)
+            self.free_mask, visited, self.order_cells, (x, y), self.pointer, self.borders)
         return int(action)

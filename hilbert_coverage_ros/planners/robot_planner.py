@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.core.grid import Borders, GridMap
 from hilbert_coverage_ros.planners.base import ActionSource
 from hilbert_coverage_ros.planners.rollout import CoverageModel, Plan, roll_out, RollOutState
 from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
@@ -133,11 +133,17 @@ class RobotPlanner:
     """One robot's planner: keeps the grid model, decides when to plan, rolls the policy out."""
 
     def __init__(self, free_mask: np.ndarray, choose_action: ActionSource, *, horizon: int,
-                 stall_steps: int, replan_period_s: float) -> None:
-        """Plan over `free_mask` with `choose_action`; see roll_out and replan_reason."""
+                 stall_steps: int, replan_period_s: float,
+                 borders: Optional[Borders] = None) -> None:
+        """
+        Plan over `free_mask` with `choose_action`; see roll_out and replan_reason.
+
+        Plans cross only the open `borders` (`GridMap.borders`; default: every border between
+        two free cells).
+        """
         if not replan_period_s > 0.0:
             raise ValueError(f'replan_period_s must be > 0, got {replan_period_s}')
-        self.model = CoverageModel.empty(free_mask)
+        self.model = CoverageModel.empty(free_mask, borders)
         self.choose_action = choose_action
         self.horizon = int(horizon)
         self.stall_steps = int(stall_steps)
@@ -221,7 +227,7 @@ class RobotPlanner:
         plan = roll_out(self.model, self.cell, self.choose_action, horizon=self.horizon,
                         stall_steps=self.stall_steps, resume=resume, blocked=blocked)
         if plan.moves == 0 and keep_apart is not None and keep_apart.must_yield:
-            route = yield_route(self.model.free_mask, blocked, self.cell)
+            route = yield_route(self.model.free_mask, blocked, self.cell, self.model.borders)
             plan = Plan(cells=np.vstack([self.cell[None, :], route]),
                         states=(resume,) * (len(route) + 1))
         if plan.moves == 0:

@@ -30,30 +30,44 @@ import numpy as np
 
 @dataclass
 class CoverageModel:
-    """The robot's belief of which free cells are visited (its own entries and shared coverage)."""
+    """
+    The robot's belief of which free cells are visited (its own entries and shared coverage).
+
+    Moves and routes follow `borders` (`GridMap.borders`, the one move rule of core.grid; None:
+    every border between two free cells is open).
+    """
 
     free_mask: np.ndarray  # bool [row, col]
     visited: np.ndarray  # bool [row, col], only ever True on free cells; change it via mark/merge
+    borders: Optional[grid.Borders] = None  # the borders a robot may cross
     unvisited: int = field(init=False)  # free cells not yet visited
+    moves: np.ndarray = field(init=False, repr=False)  # bool [row, col, action] (Borders.moves)
 
     def __post_init__(self) -> None:
-        """Count the unvisited free cells once; mark and merge keep the count."""
+        """Count the unvisited free cells once (mark and merge keep the count); table the moves."""
         self.unvisited = int(np.count_nonzero(self.free_mask & ~self.visited))
+        self.moves = grid.Borders.of(self.free_mask, self.borders).moves()
 
     @classmethod
-    def empty(cls, free_mask: np.ndarray) -> 'CoverageModel':
-        """Make a model with nothing visited over `free_mask`."""
+    def empty(cls, free_mask: np.ndarray,
+              borders: Optional[grid.Borders] = None) -> 'CoverageModel':
+        """Make a model with nothing visited over `free_mask`, moves across open `borders`."""
         free = np.asarray(free_mask, dtype=bool)
         if free.ndim != 2 or not free.any():
             raise ValueError(
                 f'free_mask must be a 2-D grid with a free cell, got shape {free.shape}')
-        return cls(free_mask=free, visited=np.zeros_like(free))
+        return cls(free_mask=free, visited=np.zeros_like(free), borders=borders)
 
     def is_free(self, cell: np.ndarray) -> bool:
         """Tell whether cell (x, y) lies inside the map on a free cell."""
         x, y = int(cell[0]), int(cell[1])
         height, width = self.free_mask.shape
         return 0 <= x < width and 0 <= y < height and bool(self.free_mask[y, x])
+
+    def can_move(self, cell: np.ndarray, action: int) -> bool:
+        """Tell whether `action` from free cell (x, y) ends on a free cell, crossing no wall."""
+        target = np.asarray(cell, dtype=np.int64).reshape(2) + ACTION_DELTAS[action]
+        return self.is_free(target) and bool(self.moves[int(cell[1]), int(cell[0]), action])
 
     def mark(self, cell: np.ndarray) -> bool:
         """Mark cell (x, y) visited; return True when it was a free, unvisited cell."""
@@ -76,25 +90,26 @@ class CoverageModel:
 
     def copy(self) -> 'CoverageModel':
         """Return an independent model; roll-outs mark cells on it, not on the original."""
-        return CoverageModel(free_mask=self.free_mask, visited=self.visited.copy())
+        return CoverageModel(free_mask=self.free_mask, visited=self.visited.copy(),
+                             borders=self.borders)
 
 
-def route_to_nearest_unvisited(free_mask: np.ndarray, visited: np.ndarray,
-                               start: np.ndarray) -> np.ndarray:
+def route_to_nearest_unvisited(free_mask: np.ndarray, visited: np.ndarray, start: np.ndarray,
+                               borders: Optional[grid.Borders] = None) -> np.ndarray:
     """
-    Shortest 4-connected route from `start` to the nearest free unvisited cell (BFS).
+    Shortest route from `start` to the nearest free unvisited cell (BFS across open `borders`).
 
     Returns the cells after `start`, (K, 2) int (x, y), ending on the unvisited cell; (0, 2) when
     no unvisited cell is reachable. Among equally near cells the first in row-major order wins,
     so routes are deterministic.
     """
-    distances = grid.bfs_distances(free_mask, start)
+    distances = grid.bfs_distances(free_mask, start, borders)
     candidates = (distances > 0) & ~np.asarray(visited, dtype=bool)
     if not candidates.any():
         return np.zeros((0, 2), dtype=np.int64)
     nearest = np.where(candidates, distances, np.iinfo(np.int64).max)
     goal_y, goal_x = np.unravel_index(int(np.argmin(nearest)), nearest.shape)
-    return grid.bfs_path(free_mask, start, (int(goal_x), int(goal_y)))[1:]
+    return grid.bfs_path(free_mask, start, (int(goal_x), int(goal_y)), borders)[1:]
 
 
 @dataclass(frozen=True)
@@ -131,7 +146,8 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     """
     Roll the policy forward over a copy of `model` from `start_cell` for up to `horizon` moves.
 
-    An action into an obstacle or off the map leaves the robot in place, as in the environment.
+    An action into an obstacle, off the map or across a closed border (the model's `borders`)
+    leaves the robot in place, as in the environment.
     When `stall_steps` consecutive policy steps find no new cell, the plan takes the BFS route to
     the nearest unvisited cell and hands back to the policy (counted in `Plan.bfs_detours`). The
     roll-out ends early when every reachable free cell is visited. `resume` continues the state
@@ -150,7 +166,7 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     if blocked is not None:
         free = model.free_mask & ~np.asarray(blocked, dtype=bool)
         free[cell[1], cell[0]] = True
-        model = CoverageModel(free_mask=free, visited=model.visited)
+        model = CoverageModel(free_mask=free, visited=model.visited, borders=model.borders)
     model.mark(cell)
     stateful = hasattr(choose_action, 'pointer')
     if stateful and resume.pointer is not None:
@@ -161,7 +177,8 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     detours = 0
     while len(cells) - 1 < horizon and model.unvisited:
         if stalled >= stall_steps:
-            route = route_to_nearest_unvisited(model.free_mask, model.visited, cell)
+            route = route_to_nearest_unvisited(model.free_mask, model.visited, cell,
+                                               model.borders)
             if not len(route):
                 break
             detours += 1
@@ -177,10 +194,10 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
         action = int(choose_action(model.visited, cell))
         if not 0 <= action < len(ACTION_DELTAS):
             raise ValueError(f'policy action {action} is not one of 0..{len(ACTION_DELTAS) - 1}')
-        target = cell + ACTION_DELTAS[action]
-        if action == STAY or not model.is_free(target):
+        if action == STAY or not model.can_move(cell, action):
             stalled += 1
             continue
+        target = cell + ACTION_DELTAS[action]
         stalled = 0 if model.mark(target) else stalled + 1
         cell = target
         cells.append(cell.copy())

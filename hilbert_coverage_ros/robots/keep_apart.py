@@ -147,23 +147,25 @@ def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: lis
     return Constraints(blocked=blocked, must_yield=must_yield, others=others)
 
 
-def yield_route(free_mask: np.ndarray, blocked: np.ndarray, cell: np.ndarray) -> np.ndarray:
+def yield_route(free_mask: np.ndarray, blocked: np.ndarray, cell: np.ndarray,
+                borders: Optional[grid.Borders] = None) -> np.ndarray:
     """
     Return the shortest route from `cell` to the nearest free cell that nobody blocks.
 
     The cells after `cell`, (K, 2) int (x, y); (0, 2) when there is none. Routes pass only
-    unblocked free cells; ties go to the first cell in row-major order (deterministic).
+    unblocked free cells across open `borders` (`GridMap.borders`; default: every border
+    between free cells); ties go to the first cell in row-major order (deterministic).
     """
     open_mask = np.asarray(free_mask, dtype=bool) & ~np.asarray(blocked, dtype=bool)
     here = np.asarray(cell, dtype=np.int64).reshape(2)
     open_mask[here[1], here[0]] = True
-    distances = grid.bfs_distances(open_mask, here)
+    distances = grid.bfs_distances(open_mask, here, borders)
     candidates = distances > 0
     if not candidates.any():
         return np.zeros((0, 2), dtype=np.int64)
     nearest = np.where(candidates, distances, np.iinfo(np.int64).max)
     goal_y, goal_x = np.unravel_index(int(np.argmin(nearest)), nearest.shape)
-    return grid.bfs_path(open_mask, here, (int(goal_x), int(goal_y)))[1:]
+    return grid.bfs_path(open_mask, here, (int(goal_x), int(goal_y)), borders)[1:]
 
 
 def separation_conflict(position: np.ndarray, ahead: np.ndarray, others: np.ndarray,

@@ -26,7 +26,8 @@ farther than the margin from every zone, and so does a robot within ``half a cel
 it. A zone that only touches a cell's border blocks it only when the margin is half a cell or
 more. Free cells that blocking cuts off from the rest of their free component (pockets) are
 blocked as well, so that coverage can complete: each component keeps its largest remaining
-piece (the first in row-major order on a tie).
+piece (the first in row-major order on a tie). Components and pieces are connected across the
+map's open borders only (`GridMap.borders`: a wall between two free cells parts them).
 """
 
 from collections.abc import Sequence
@@ -84,10 +85,10 @@ def blocked_cells(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> np.ndarray
     return blocked & np.asarray(grid_map.free_mask, dtype=bool)
 
 
-def _without_pockets(free: np.ndarray, remaining: np.ndarray) -> np.ndarray:
-    """Keep, of each 4-connected component of `free`, the largest piece of it in `remaining`."""
-    components, count = grid.free_components(free)
-    pieces, _ = grid.free_components(remaining)
+def _without_pockets(free: np.ndarray, remaining: np.ndarray, borders: grid.Borders) -> np.ndarray:
+    """Keep, of each component of `free` (across `borders`), its largest piece in `remaining`."""
+    components, count = grid.free_components(free, borders)
+    pieces, _ = grid.free_components(remaining, borders)
     keep = np.zeros_like(remaining)
     for component in range(1, count + 1):
         labels = pieces[(components == component) & remaining]
@@ -101,14 +102,17 @@ def coverable_map(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> GridMap:
     """
     Return the map the robots may cover: `grid_map` with zone cells and pockets not free.
 
-    Without zones the map is returned as it is. ValueError when the zones leave no free cell.
+    Pockets are cut off across the map's borders (`GridMap.borders`), which the new map
+    carries. Without zones the map is returned as it is. ValueError when the zones leave no
+    free cell.
     """
     if not zones:
         return grid_map
     free = np.asarray(grid_map.free_mask, dtype=bool)
-    coverable = _without_pockets(free, free & ~blocked_cells(grid_map, zones))
+    coverable = _without_pockets(free, free & ~blocked_cells(grid_map, zones), grid_map.borders)
     if not coverable.any():
         raise ValueError(f'keep_out_zones leave no free cell of the '
                          f'{grid_map.width}x{grid_map.height} map to cover')
     return GridMap(free_mask=coverable, reward_mask=grid_map.reward_mask & coverable,
-                   resolution=grid_map.resolution, origin=grid_map.origin)
+                   resolution=grid_map.resolution, origin=grid_map.origin,
+                   open_east=grid_map.open_east, open_north=grid_map.open_north)
