@@ -360,6 +360,19 @@ def test_the_robot_planner_plans_round_walls_and_its_yield_route_too():
     assert update.bfs_detours >= 1
 
 
+def test_a_robot_boxed_in_by_a_wall_and_reserved_cells_waits_instead_of_yielding_through():
+    corridor = two_row_map()
+    planner = RobotPlanner(corridor.free_mask, lambda visited, cell: E, horizon=20,
+                           stall_steps=2, replan_period_s=5.0, borders=corridor.borders)
+    planner.observe_cell(np.array([1, 0]))
+    blocked = np.zeros((2, 4), dtype=bool)
+    blocked[0, 0] = blocked[1, 1] = True  # west and north reserved, east behind the wall
+    must_yield = keep_apart.Constraints(blocked=blocked, must_yield=True,
+                                        others=np.array([[0, 0], [1, 1]]))
+    assert planner.update(0.0, must_yield) is None
+    assert planner.waited_s(1.0) == pytest.approx(1.0)
+
+
 def test_yield_routes_respect_walls():
     corridor = two_row_map()  # the robot at (1, 0) has the wall east of it
     here = np.array([1, 0])

@@ -101,6 +101,19 @@ def test_plan_follows_the_policy_from_the_robot_cell(monkeypatch):
     assert EastThenNorthPolicy.calls >= 4
 
 
+def test_plans_go_round_a_wall_between_free_cells_of_the_map(monkeypatch):
+    free = np.ones((3, 4), dtype=bool)
+    open_east = np.ones((3, 3), dtype=bool)
+    open_east[0, 1] = False  # a wall between (1, 0) and (2, 0), which the policy cannot see
+    walled = grid.GridMap(free_mask=free, reward_mask=np.zeros_like(free), resolution=2.0,
+                          open_east=open_east)
+    monkeypatch.setattr(node_module, 'map_from_params', lambda params: walled)
+    graph = Graph(monkeypatch)
+    graph.at_cell(0, 0)
+    # East to the wall, where the roll-out holds the robot; the detour goes round through row 1.
+    assert graph.plan_cells() == [[0, 0], [1, 0], [1, 1], [2, 1], [3, 1]]
+
+
 def test_replans_when_the_robot_leaves_the_plan_and_not_while_on_it(monkeypatch):
     graph = Graph(monkeypatch)
     graph.at_cell(0, 0)

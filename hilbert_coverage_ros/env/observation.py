@@ -30,7 +30,9 @@ Then the optional extras, in this order: ``hilbert_index`` (1 value, the normali
 the agent's cell in the obstacle-aware Hilbert order, in [0, 1];
 ``EnvConfig.hilbert_index_obs``) and ``curve_action`` (5 values, one-hot of the curve-guided
 action; ``EnvConfig.curve_action_obs``).
-``EnvConfig.observation_spec()`` describes the layout for policy files.
+``EnvConfig.observation_spec()`` describes the layout for policy files. A closed border between
+two free cells (`GridMap.open_east` / `open_north`) has no channel: an agent meets a wall as a
+blocked move (env.core), and the curve-guided action goes round it.
 """
 
 from typing import Optional

@@ -93,7 +93,7 @@ class OrderActions:
 
     The robot moves toward the first unvisited cell at or after its pointer in the order
     (cyclically), directly or by BFS, and the pointer only moves on; it starts at the robot's
-    first cell. The swarm's start cells (orchestrator.start_cells) begin each robot's own
+    first cell. The swarm's start cells (swarm.config.start_cells) begin each robot's own
     segment of the order, as OrderSweep assigns them.
     """
 
