@@ -1,0 +1,161 @@
+# Copyright 2026 The hilbert_coverage_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A fine occupancy map (a SLAM map at 3-5 cm) as the grid of robot-sized cells robots cover.
+
+The rules (docs/design.md, "Floor plans"):
+
+- Coarse cells of side `cell_size_m` are aligned to the map origin: cell (col j, row i) spans
+  [origin + j * cell, origin + (j + 1) * cell) on each axis, and a pixel belongs to the cell
+  holding its centre. The grid has ceil(extent / cell) columns and rows: a partial last
+  column or row is kept, the part of it beyond the image counting as unknown (so it is
+  coverable only when enough of it is mapped free and its centre lies on the map).
+- Unknown pixels (neither free nor occupied) are never free.
+- A coarse cell is coverable when more than `min_free_fraction` of its pixels are free AND its
+  centre is clear: no non-free pixel (occupied or unknown) within `robot_radius_m` of the
+  centre pixel, measured as nav2's inflation does, with a Euclidean distance transform of the
+  fine map (outside the image counts as unknown).
+- The border between two 4-neighbour coverable cells is open only when every pixel of the
+  straight segment between their centres is clear at `robot_radius_m`: a robot driving from
+  centre to centre never comes within its radius of a wall, so a door narrower than twice the
+  radius is a wall, and a door the centre line does not pass through stays closed.
+- Only the largest component of coverable cells connected through open borders stays
+  coverable: pockets the robots cannot reach are no coverage targets.
+- Reward zones of the fine map (pixels) go to the coarse cell holding them, when coverable.
+"""
+
+from dataclasses import dataclass
+import math
+from pathlib import Path
+
+from hilbert_coverage_ros.core import map_files
+from hilbert_coverage_ros.core.grid import Borders, check_resolution, free_components, GridMap
+from hilbert_coverage_ros.core.map_files import OccupancyImage
+import numpy as np
+from scipy import ndimage
+
+_EPS = 1e-9  # relative slack so that 2.0 / 0.05 counts as exactly 40 pixels
+
+
+@dataclass(frozen=True)
+class CoarsenSettings:
+    """How a fine map becomes coverage cells: the cell side, the free fraction, the robot."""
+
+    cell_size_m: float = 2.0  # m, side of a coverage cell (the paper's Spot grid)
+    min_free_fraction: float = 0.5  # a coverable cell has more free pixels than this fraction
+    # m, Spot is about 0.5 m wide: half of that plus 0.1 m for localisation error and the
+    # ragged edges of SLAM walls, nav2's inscribed radius for a Spot-sized footprint.
+    robot_radius_m: float = 0.35
+
+    def __post_init__(self) -> None:
+        """Refuse settings that describe no robot-sized cell (ValueError naming the field)."""
+        check_resolution(self.cell_size_m, 'cell_size_m')
+        if not 0.0 <= float(self.min_free_fraction) < 1.0:  # NaN fails too
+            raise ValueError(f'min_free_fraction must lie in [0, 1), got '
+                             f'{self.min_free_fraction!r}')
+        if not 0.0 <= float(self.robot_radius_m) < float(self.cell_size_m):
+            raise ValueError(f'robot_radius_m must lie in [0, cell_size_m={self.cell_size_m!r}),'
+                             f' got {self.robot_radius_m!r}')
+
+
+def _cell_bounds(pixels: int, ratio: float) -> np.ndarray:
+    """Return the first pixel of every coarse cell along one axis, then the padded length."""
+    cells = max(1, math.ceil(pixels / ratio - _EPS))
+    # Pixel p (centre at (p + 0.5) px) lies in cell floor((p + 0.5) / ratio).
+    bounds = np.ceil(np.arange(cells + 1) * ratio - 0.5 - _EPS).astype(np.int64)
+    bounds[0] = 0
+    return bounds
+
+
+def _centre_pixels(bounds: np.ndarray, ratio: float, margin: int) -> np.ndarray:
+    """Return the padded-array pixel index that holds each coarse cell's centre."""
+    centres = (np.arange(bounds.size - 1) + 0.5) * ratio
+    return np.floor(centres + _EPS).astype(np.int64) + margin
+
+
+def _segments_clear(clear_lines: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Return bool [line, k]: pixels centres[k] .. centres[k + 1] of each line are all clear."""
+    blocked = np.zeros((clear_lines.shape[0], clear_lines.shape[1] + 1), dtype=np.int64)
+    np.cumsum(~clear_lines, axis=1, out=blocked[:, 1:])
+    return (blocked[:, centres[1:] + 1] - blocked[:, centres[:-1]]) == 0
+
+
+def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()) -> GridMap:
+    """
+    Return the coverage grid of `cell_size_m` cells of a fine occupancy image (module rules).
+
+    The grid carries the open borders (GridMap.open_east / open_north); ValueError when no
+    cell is coverable.
+    """
+    resolution = float(image.resolution)
+    ratio = float(settings.cell_size_m) / resolution  # pixels per cell side
+    if ratio <= 1.0 + _EPS:
+        raise ValueError(f'coarsen needs a map finer than cell_size_m={settings.cell_size_m!r},'
+                         f' got resolution {resolution!r}')
+    height, width = image.free.shape
+    rows, cols = _cell_bounds(height, ratio), _cell_bounds(width, ratio)
+    margin = int(math.ceil(float(settings.robot_radius_m) / resolution)) + 2
+    # Free pixels, padded with unknown to whole cells and by the robot radius all round.
+    free = np.zeros((rows[-1] + 2 * margin, cols[-1] + 2 * margin), dtype=bool)
+    free[margin:margin + height, margin:margin + width] = image.free
+    inner = free[margin:margin + rows[-1], margin:margin + cols[-1]]
+    free_count = np.add.reduceat(np.add.reduceat(inner, rows[:-1], axis=0, dtype=np.int64),
+                                 cols[:-1], axis=1)
+    pixel_count = np.outer(np.diff(rows), np.diff(cols))
+    # Distance in pixels from each free pixel to the nearest non-free one (nav2's inflation;
+    # in pixels, not metres, as scipy's unit sampling is twice as fast).
+    clear = ndimage.distance_transform_edt(free) > float(settings.robot_radius_m) / resolution
+    centre_rows = _centre_pixels(rows, ratio, margin)
+    centre_cols = _centre_pixels(cols, ratio, margin)
+    coverable = ((free_count > settings.min_free_fraction * pixel_count)
+                 & clear[np.ix_(centre_rows, centre_cols)])
+    open_east = (_segments_clear(clear[centre_rows, :], centre_cols)
+                 & coverable[:, :-1] & coverable[:, 1:])
+    open_north = (_segments_clear(clear[:, centre_cols].T, centre_rows).T
+                  & coverable[:-1, :] & coverable[1:, :])
+    if not coverable.any():
+        raise ValueError(f'no {settings.cell_size_m:g} m cell of the map is coverable (none has '
+                         f'more than {settings.min_free_fraction:g} of its pixels free with its '
+                         f'centre {settings.robot_radius_m:g} m clear of obstacles)')
+    labels, count = free_components(coverable, Borders(east=open_east, north=open_north))
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    sizes[0] = 0
+    coverable = labels == int(np.argmax(sizes))
+    reward = np.zeros_like(coverable)
+    for x, y in image.reward_zones:
+        if 0 <= x < width and 0 <= y < height:
+            i = int(np.searchsorted(rows, y, side='right')) - 1
+            j = int(np.searchsorted(cols, x, side='right')) - 1
+            reward[i, j] = coverable[i, j]
+    return GridMap(free_mask=coverable, reward_mask=reward,
+                   resolution=float(settings.cell_size_m), origin=tuple(image.origin),
+                   open_east=open_east & coverable[:, :-1] & coverable[:, 1:],
+                   open_north=open_north & coverable[:-1, :] & coverable[1:, :])
+
+
+def load_coverage_map(yaml_path, settings: CoarsenSettings = CoarsenSettings()) -> GridMap:
+    """
+    Load a nav2 map file as the grid robots cover.
+
+    Coarsened (coarsen) when its resolution is finer than settings.cell_size_m; as it is
+    otherwise (one cell per pixel, reward zones kept, map_files.grid_of).
+    """
+    image = map_files.load_occupancy(yaml_path)
+    if image.resolution < float(settings.cell_size_m) * (1.0 - _EPS):
+        try:
+            return coarsen(image, settings)
+        except ValueError as exc:
+            raise ValueError(f'{Path(yaml_path)}: {exc}') from None
+    return map_files.grid_of(image, str(yaml_path))
