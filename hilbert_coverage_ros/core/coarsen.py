@@ -24,9 +24,10 @@ The rules (docs/design.md, "Floor plans"):
   coverable only when enough of it is mapped free and its centre lies on the map).
 - Unknown pixels (neither free nor occupied) are never free.
 - A coarse cell is coverable when more than `min_free_fraction` of its pixels are free AND its
-  centre is clear: no non-free pixel (occupied or unknown) within `robot_radius_m` of the
-  centre pixel, measured as nav2's inflation does, with a Euclidean distance transform of the
-  fine map (outside the image counts as unknown).
+  centre is clear: no obstacle pixel within `robot_radius_m` of the centre pixel, measured as
+  nav2's inflation does, with a Euclidean distance transform of the fine map. Obstacles are
+  the non-free pixels (occupied or unknown; outside the image counts as unknown) except specks:
+  8-connected non-free blobs of at most `speck_area_m2` (sensor noise in a SLAM map).
 - The border between two 4-neighbour coverable cells is open only when every pixel of the
   straight segment between their centres is clear at `robot_radius_m`: a robot driving from
   centre to centre never comes within its radius of a wall, so a door narrower than twice the
@@ -58,6 +59,10 @@ class CoarsenSettings:
     # m, Spot is about 0.5 m wide: half of that plus 0.1 m for localisation error and the
     # ragged edges of SLAM walls, nav2's inscribed radius for a Spot-sized footprint.
     robot_radius_m: float = 0.35
+    # m^2, a non-free blob this small with free pixels all round (8-connected) is a speck of
+    # sensor noise (a missed return, dust, a passer-by): it does not block a centre or a border,
+    # though it still counts as not free; 0 keeps every speck an obstacle (nav2's rule).
+    speck_area_m2: float = 0.01
 
     def __post_init__(self) -> None:
         """Refuse settings that describe no robot-sized cell (ValueError naming the field)."""
@@ -68,6 +73,8 @@ class CoarsenSettings:
         if not 0.0 <= float(self.robot_radius_m) < float(self.cell_size_m):
             raise ValueError(f'robot_radius_m must lie in [0, cell_size_m={self.cell_size_m!r}),'
                              f' got {self.robot_radius_m!r}')
+        if not 0.0 <= float(self.speck_area_m2) <= 1.0:
+            raise ValueError(f'speck_area_m2 must lie in [0, 1], got {self.speck_area_m2!r}')
 
 
 def _cell_bounds(pixels: int, ratio: float) -> np.ndarray:
@@ -83,6 +90,17 @@ def _centre_pixels(bounds: np.ndarray, ratio: float, margin: int) -> np.ndarray:
     """Return the padded-array pixel index that holds each coarse cell's centre."""
     centres = (np.arange(bounds.size - 1) + 0.5) * ratio
     return np.floor(centres + _EPS).astype(np.int64) + margin
+
+
+def _without_obstacles(free: np.ndarray, speck_pixels: float) -> np.ndarray:
+    """Return the free pixels and those of non-free specks of at most `speck_pixels` pixels."""
+    if speck_pixels < 1.0:
+        return free
+    labels, _ = ndimage.label(~free, structure=np.ones((3, 3), dtype=bool))
+    sizes = np.bincount(labels.ravel())
+    speck = sizes <= speck_pixels
+    speck[0] = True  # label 0: the free pixels
+    return speck[labels]
 
 
 def _segments_clear(clear_lines: np.ndarray, centres: np.ndarray) -> np.ndarray:
@@ -114,9 +132,10 @@ def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()
     free_count = np.add.reduceat(np.add.reduceat(inner, rows[:-1], axis=0, dtype=np.int64),
                                  cols[:-1], axis=1)
     pixel_count = np.outer(np.diff(rows), np.diff(cols))
-    # Distance in pixels from each free pixel to the nearest non-free one (nav2's inflation;
-    # in pixels, not metres, as scipy's unit sampling is twice as fast).
-    clear = ndimage.distance_transform_edt(free) > float(settings.robot_radius_m) / resolution
+    # Distance in pixels from each pixel to the nearest obstacle (nav2's inflation; in pixels,
+    # not metres, as scipy's unit sampling is twice as fast).
+    passable = _without_obstacles(free, float(settings.speck_area_m2) / resolution ** 2)
+    clear = ndimage.distance_transform_edt(passable) > float(settings.robot_radius_m) / resolution
     centre_rows = _centre_pixels(rows, ratio, margin)
     centre_cols = _centre_pixels(cols, ratio, margin)
     coverable = ((free_count > settings.min_free_fraction * pixel_count)
