@@ -16,6 +16,9 @@
     map_reward_zones: 0
     map_seed: 0
     map_cell_size_m: 2.0          # m, a Spot-sized cell (the paper's hardware grid)
+    map_min_free_fraction: 0.5    # a finer map_yaml is coarsened to map_cell_size_m cells:
+    map_robot_radius_m: 0.35      # coverable when this free and its centre this far from
+    map_speck_area_m2: 0.01       # walls (core/coarsen.py); specks are noise
     map_origin_x_m: 0.0
     map_origin_y_m: 0.0
     keep_out_zones: ''            # map frame, the bridge's format and string: their
@@ -108,6 +111,9 @@
     map_reward_zones: 0
     map_seed: 0
     map_cell_size_m: 2.0
+    map_min_free_fraction: 0.5
+    map_robot_radius_m: 0.35
+    map_speck_area_m2: 0.01
     map_origin_x_m: 0.0
     map_origin_y_m: 0.0
     keep_out_zones: ''

@@ -20,8 +20,8 @@ import functools
 import math
 from typing import Any
 
+from hilbert_coverage_ros.core import coarsen
 from hilbert_coverage_ros.core import grid
-from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.robots import keep_out
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime.node_handle import NodeHandle
@@ -119,7 +119,9 @@ class MapParams:
     """The coverage map, as every map-aware node (planner, coverage_monitor) declares it."""
 
     map_yaml: str = param('', 'nav2 map_server YAML; empty: generate the map from the map_* '
-                              'fields (a YAML brings its own size, cell size and origin)')
+                              'fields (a YAML brings its own size and origin; one finer than '
+                              'map_cell_size_m is coarsened to cells of that size, '
+                              'core/coarsen.py)')
     map_width_cells: int = param(16, 'generated map: columns', lo=1, hi=MAX_MAP_SIDE_CELLS)
     map_height_cells: int = param(16, 'generated map: rows', lo=1, hi=MAX_MAP_SIDE_CELLS)
     map_obstacle_density: float = param(
@@ -130,8 +132,18 @@ class MapParams:
         hi=MAX_MAP_SIDE_CELLS ** 2, constraints='at most the free cells of the map')
     map_seed: int = param(0, 'generated map: random seed (same seed, same map in every node)',
                           lo=0, hi=INT64_MAX)
-    map_cell_size_m: float = param(2.0, 'm, generated map: side of one cell',
-                                   lo=1e-3, hi=1e3)
+    map_cell_size_m: float = param(2.0, 'm, side of one cell: of a generated map, and of the '
+                                   'cells a finer map_yaml is coarsened to', lo=1e-3, hi=1e3)
+    map_min_free_fraction: float = param(
+        0.5, 'map_yaml finer than map_cell_size_m: a cell is coverable when more than this '
+        'fraction of its pixels is free', lo=0.0, hi=0.99)
+    map_robot_radius_m: float = param(
+        0.35, 'm, map_yaml finer than map_cell_size_m: a cell centre, and the line between two '
+        'neighbouring centres, must be this far from obstacles (Spot: half its 0.5 m width plus '
+        'a margin)', lo=0.0, hi=100.0, constraints='less than map_cell_size_m')
+    map_speck_area_m2: float = param(
+        0.01, 'm^2, map_yaml finer than map_cell_size_m: isolated non-free blobs up to this '
+        'area are sensor noise, no obstacle', lo=0.0, hi=1.0)
     map_origin_x_m: float = param(
         0.0, 'm, generated map: map-frame x of the corner of cell (0, 0) (within 1000 km)',
         lo=-MAX_MAP_COORDINATE_M, hi=MAX_MAP_COORDINATE_M)
@@ -165,7 +177,9 @@ def map_from_params(params: MapParams) -> grid.GridMap:
     zones and the pockets they cut off (keep_out.coverable_map).
     """
     if params.map_yaml:
-        grid_map = map_files.load_map(params.map_yaml)
+        grid_map = coarsen.load_coverage_map(params.map_yaml, coarsen.CoarsenSettings(
+            cell_size_m=params.map_cell_size_m, min_free_fraction=params.map_min_free_fraction,
+            robot_radius_m=params.map_robot_radius_m, speck_area_m2=params.map_speck_area_m2))
     else:
         grid.check_resolution(params.map_cell_size_m, 'map_cell_size_m')
         grid.check_coordinate(params.map_origin_x_m, 'map_origin_x_m')
