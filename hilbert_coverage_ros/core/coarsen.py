@@ -38,6 +38,7 @@ The rules (docs/design.md, "Floor plans"):
 """
 
 from dataclasses import dataclass
+import hashlib
 import math
 from pathlib import Path
 
@@ -46,7 +47,9 @@ from hilbert_coverage_ros.core.grid import Borders, check_resolution, free_compo
 from hilbert_coverage_ros.core.map_files import OccupancyImage
 import numpy as np
 from scipy import ndimage
+import yaml
 
+MAX_ROBOT_RADIUS_M = 100.0  # m, beyond any robot
 _EPS = 1e-9  # relative slack so that 2.0 / 0.05 counts as exactly 40 pixels
 
 
@@ -70,9 +73,9 @@ class CoarsenSettings:
         if not 0.0 <= float(self.min_free_fraction) < 1.0:  # NaN fails too
             raise ValueError(f'min_free_fraction must lie in [0, 1), got '
                              f'{self.min_free_fraction!r}')
-        if not 0.0 <= float(self.robot_radius_m) < float(self.cell_size_m):
-            raise ValueError(f'robot_radius_m must lie in [0, cell_size_m={self.cell_size_m!r}),'
-                             f' got {self.robot_radius_m!r}')
+        if not 0.0 <= float(self.robot_radius_m) <= MAX_ROBOT_RADIUS_M:
+            raise ValueError(f'robot_radius_m must lie in [0, {MAX_ROBOT_RADIUS_M:g}] m, got '
+                             f'{self.robot_radius_m!r}')
         if not 0.0 <= float(self.speck_area_m2) <= 1.0:
             raise ValueError(f'speck_area_m2 must lie in [0, 1], got {self.speck_area_m2!r}')
 
@@ -134,7 +137,7 @@ def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()
     pixel_count = np.outer(np.diff(rows), np.diff(cols))
     # Distance in pixels from each pixel to the nearest obstacle (nav2's inflation; in pixels,
     # not metres, as scipy's unit sampling is twice as fast).
-    passable = _without_obstacles(free, float(settings.speck_area_m2) / resolution ** 2)
+    passable = _without_obstacles(free, float(settings.speck_area_m2) / resolution ** 2 + _EPS)
     clear = ndimage.distance_transform_edt(passable) > float(settings.robot_radius_m) / resolution
     centre_rows = _centre_pixels(rows, ratio, margin)
     centre_cols = _centre_pixels(cols, ratio, margin)
@@ -169,12 +172,42 @@ def load_coverage_map(yaml_path, settings: CoarsenSettings = CoarsenSettings()) 
     Load a nav2 map file as the grid robots cover.
 
     Coarsened (coarsen) when its resolution is finer than settings.cell_size_m; as it is
-    otherwise (one cell per pixel, reward zones kept, map_files.grid_of).
+    otherwise (one cell per pixel, reward zones kept, map_files.grid_of). Every node of an
+    embedded run loads the same file: the grid is kept, read-only, for the same YAML and
+    image bytes and settings.
     """
+    key = (_file_key(Path(yaml_path)), settings)
+    if key[0] is not None and key in _LOADED:
+        return _LOADED[key]
     image = map_files.load_occupancy(yaml_path)
     if image.resolution < float(settings.cell_size_m) * (1.0 - _EPS):
         try:
-            return coarsen(image, settings)
+            grid_map = coarsen(image, settings)
         except ValueError as exc:
             raise ValueError(f'{Path(yaml_path)}: {exc}') from None
-    return map_files.grid_of(image, str(yaml_path))
+    else:
+        grid_map = map_files.grid_of(image, str(yaml_path))
+    for array in (grid_map.free_mask, grid_map.reward_mask, grid_map.open_east,
+                  grid_map.open_north):
+        if array is not None:
+            array.flags.writeable = False
+    if key[0] is not None:
+        if len(_LOADED) >= _LOADED_MAX:
+            _LOADED.pop(next(iter(_LOADED)))
+        _LOADED[key] = grid_map
+    return grid_map
+
+
+_LOADED: dict = {}  # (_file_key, settings) -> GridMap, the latest few loaded
+_LOADED_MAX = 4
+
+
+def _file_key(yaml_path: Path):
+    """Return a digest of a map file's YAML and image bytes, or None where they are unreadable."""
+    try:
+        text = yaml_path.read_bytes()
+        image = Path(str(yaml.safe_load(text)['image']))
+        image = image if image.is_absolute() else yaml_path.parent / image
+        return hashlib.blake2b(text + b'\0' + image.read_bytes(), digest_size=16).digest()
+    except (OSError, ValueError, TypeError, KeyError, yaml.YAMLError):
+        return None  # load_occupancy says what is wrong

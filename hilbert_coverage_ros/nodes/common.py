@@ -140,7 +140,7 @@ class MapParams:
     map_robot_radius_m: float = param(
         0.35, 'm, map_yaml finer than map_cell_size_m: a cell centre, and the line between two '
         'neighbouring centres, must be this far from obstacles (Spot: half its 0.5 m width plus '
-        'a margin)', lo=0.0, hi=100.0, constraints='less than map_cell_size_m')
+        'a margin)', lo=0.0, hi=coarsen.MAX_ROBOT_RADIUS_M)
     map_speck_area_m2: float = param(
         0.01, 'm^2, map_yaml finer than map_cell_size_m: isolated non-free blobs up to this '
         'area are sensor noise, no obstacle', lo=0.0, hi=1.0)
