@@ -43,7 +43,7 @@ class Drawing:
         self.y = origin[1] + (rows + 0.5) * resolution
 
     def box(self, x0, y0, x1, y1, what='occupied'):
-        """Mark the pixels whose centres lie in the box (x, y relative to the origin)."""
+        """Mark the pixels whose centres lie in a box given relative to the origin."""
         inside = ((self.x >= self.origin[0] + x0) & (self.x < self.origin[0] + x1)
                   & (self.y >= self.origin[1] + y0) & (self.y < self.origin[1] + y1))
         self.free[inside] = what == 'free'
@@ -123,7 +123,8 @@ def test_unknown_is_never_free():
 def test_a_speck_of_noise_blocks_nothing_but_a_post_does():
     speck = Drawing(4.0, 2.0).box(1.95, 0.95, 2.05, 1.05)  # 2 x 2 pixels on the centre line
     assert coarsen.coarsen(speck.image()).borders.east.all()
-    assert not coarsen.coarsen(speck.image(), CoarsenSettings(speck_area_m2=0.0)).borders.east.any()
+    nav2_rule = CoarsenSettings(speck_area_m2=0.0)
+    assert not coarsen.coarsen(speck.image(), nav2_rule).borders.east.any()
     post = Drawing(4.0, 2.0).box(1.9, 0.9, 2.1, 1.1)  # 0.2 m x 0.2 m: an obstacle
     assert not coarsen.coarsen(post.image()).borders.east.any()
 
@@ -166,7 +167,8 @@ def test_a_coarse_map_file_loads_unchanged(tmp_path):
     assert (grid.reward_mask == world.reward_mask).all() and grid.reward_mask.sum() == 3
     assert grid.resolution == 2.0 and grid.origin == (1.5, -3.0)
     assert grid.open_east is None and grid.open_north is None
-    coarser = generate_map(4, 4, 0.1, reward_zones=0, seed=1, resolution=3.0)  # coarser than the cell: as it is
+    # Coarser than the cell: as it is.
+    coarser = generate_map(4, 4, 0.1, reward_zones=0, seed=1, resolution=3.0)
     map_files.save_map(coarser, tmp_path / 'coarser.yaml')
     assert (load_coverage_map(tmp_path / 'coarser.yaml').free_mask == coarser.free_mask).all()
 
@@ -189,7 +191,8 @@ def test_map_params_coarsen_a_loaded_map(tmp_path):
     map_files.save_occupancy(Drawing(8.0, 4.0).box(3.9, 0.0, 4.1, 4.0).image(), path)
     grid = map_from_params(MapParams(map_yaml=str(path)))
     assert grid.free_mask.shape == (2, 4) and grid.free_mask.sum() == 4
-    assert map_from_params(MapParams(map_yaml=str(path), map_cell_size_m=1.0)).free_mask.sum() == 16
+    metre_cells = map_from_params(MapParams(map_yaml=str(path), map_cell_size_m=1.0))
+    assert metre_cells.free_mask.sum() == 16
     with pytest.raises(ValueError, match='coverable'):  # no centre 1.05 m from the wall and edges
         map_from_params(MapParams(map_yaml=str(path), map_robot_radius_m=1.05))
     with pytest.raises(ValueError, match='map_min_free_fraction'):
