@@ -50,7 +50,7 @@ class FloorPlanSpec:
     origin: tuple = (-4.0, -3.0)  # m, map-frame corner of pixel (0, 0)
     margin_m: float = 1.0  # unknown space around the building
     cell_size_m: float = 2.0  # coverage cell the aligned doors are centred for
-    aligned_door_fraction: float = 0.5  # doors centred on a cell's centre line
+    aligned_fraction: float = 0.5  # doors centred, corridors placed, on cells' centre lines
     narrow_door_fraction: float = 0.2  # doors narrower than the robot
     noise: bool = True  # speckle, ragged wall edges, false obstacles, unknown patches
     seed: int = 0
@@ -138,13 +138,18 @@ class _Layout:
         bounds = SINGLE_DOOR_M if draw < 0.65 else DOUBLE_DOOR_M
         return float(self.rng.uniform(*bounds))
 
+    def first_line(self, lo: float, origin: float) -> float:
+        """Return the first coverage cell centre line at or above `lo` (one axis)."""
+        cell = self.spec.cell_size_m
+        return origin + (math.ceil((lo - origin) / cell - 0.5) + 0.5) * cell
+
     def door_middle(self, lo: float, hi: float, width: float, origin: float) -> float:
         """Return where along a wall stretch [lo, hi] a door of `width` goes (or NaN)."""
         lo, hi = lo + width / 2 + 0.15, hi - width / 2 - 0.15
         if hi < lo:
             return math.nan
         cell = self.spec.cell_size_m
-        if self.rng.random() < self.spec.aligned_door_fraction:
+        if self.rng.random() < self.spec.aligned_fraction:
             first = math.ceil((lo - origin) / cell - 0.5)
             last = math.floor((hi - origin) / cell - 0.5)
             if first <= last:
@@ -211,6 +216,9 @@ def _draw_layout(spec: FloorPlanSpec, rng: np.random.Generator) -> _Layout:
                      (bx0, by0, bx0 + t, by1), (bx1 - t, by0, bx1, by1)]
     ix0, iy0, ix1, iy1 = bx0 + t, by0 + t, bx1 - t, by1 - t
     spine_w = float(rng.uniform(*CORRIDOR_M))
+    if rng.random() < spec.aligned_fraction:  # a cell's centre line 0.5 m inside the spine
+        line = layout.first_line(ix0 + 0.5, spec.origin[0])
+        spine_w = float(rng.uniform(max(CORRIDOR_M[0], line - ix0 + 0.5), CORRIDOR_M[1]))
     layout.rooms.append(Room('spine', 'corridor', (ix0, iy0, ix0 + spine_w, iy1)))
     t_spine = layout.wall()
     rx0 = ix0 + spine_w + t_spine  # rooms and corridors start right of the spine's wall
@@ -224,6 +232,9 @@ def _draw_layout(spec: FloorPlanSpec, rng: np.random.Generator) -> _Layout:
             layout.walls.append((rx0, cuts[u] - backs[u], ix1, ya))
         cw = min(float(rng.uniform(*CORRIDOR_M)), (yb - ya) / 3)
         cy0 = ya + (yb - ya - cw) / 2 + float(rng.uniform(-0.5, 0.5))
+        if cw > 1.0 and rng.random() < spec.aligned_fraction:  # a centre line 0.5 m inside
+            line = layout.first_line(cy0 + 0.5, spec.origin[1])
+            cy0 = line - float(rng.uniform(0.5, cw - 0.5))
         corridor = f'corridor{u}'
         layout.rooms.append(Room(corridor, 'corridor', (rx0, cy0, ix1, cy0 + cw)))
         layout.doors.append(Door((corridor, 'spine'), (rx0 - t_spine / 2, cy0 + cw / 2), cw,
