@@ -63,7 +63,8 @@ def test_a_plan_is_a_building_in_unknown_space_with_thin_walls_and_open_doors(re
         assert image.free[inside(x, y, room.box, resolution)].all(), room.name
     for door in plan.doors:
         assert image.free[inside(x, y, door.box, resolution)].all(), door
-        thickness = door.box[2] - door.box[0] if door.crossing == 'x' else door.box[3] - door.box[1]
+        x0, y0, x1, y1 = door.box
+        thickness = x1 - x0 if door.crossing == 'x' else y1 - y0
         assert floor_plan.WALL_M[0] <= thickness <= floor_plan.WALL_M[1]
     assert 0.05 < image.occupied[building].mean() < 0.15  # walls, nothing else
     assert {r.kind for r in plan.rooms} >= {'corridor', 'room'}
@@ -178,7 +179,8 @@ def test_a_wide_door_on_a_centre_line_opens_its_border():
             pairs = [((near, k), (near + 1, k), grid.borders.north, ox + (k + 0.5) * c)
                      for k in ks]
         for a, b, borders, line in pairs:
-            if min(line - lo, hi - line) > RADIUS + 0.1 and grid.free_mask[a] and grid.free_mask[b]:
+            clear = min(line - lo, hi - line) > RADIUS + 0.1
+            if clear and grid.free_mask[a] and grid.free_mask[b]:
                 assert borders[a], door
                 checked += 1
     assert checked >= 3
