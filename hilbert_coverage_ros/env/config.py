@@ -17,7 +17,8 @@
 from dataclasses import asdict, dataclass
 import math
 
-from hilbert_coverage_ros.core.grid import ACTION_DELTAS
+from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
+from hilbert_coverage_ros.core.structured_maps import generate_kind, parse_map_kinds
 import numpy as np
 
 CHANNELS = ('obstacle', 'visited', 'agents', 'reward')
@@ -33,7 +34,7 @@ class EnvConfig:
     """Every setting of the coverage environment (the one source of truth for its defaults)."""
 
     # Maps: env b's k-th episode uses pool map (b + k * num_envs) % pool size; generated pool
-    # map j is grid.generate_map(width, height, obstacle_density, reward_zones, map_seed + j).
+    # map j is generated_map(config, j, map_seed + j): of kind map_kinds[j % len(map_kinds)].
     width: int = 32  # cells
     height: int = 32  # cells
     obstacle_density: float = 0.1  # fraction of cells blocked, in [0, 1)
@@ -41,6 +42,7 @@ class EnvConfig:
     map_seed: int = 0  # seed of generated pool map 0
     map_pool: int = 0  # generated maps to cycle through; 0 = one per env (each env keeps its map)
     map_yaml: str = ''  # nav2 map_server YAML to use instead (its size overrides width/height)
+    map_kinds: str = 'iid'  # generated maps: 'iid', 'rooms' or both, 'iid,rooms' (alternating)
     # Agents and episodes.
     num_agents: int = 4
     start: str = 'hilbert'  # 'hilbert': agent i at free cell floor(i * F / N) of the order
@@ -73,6 +75,7 @@ class EnvConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
                 raise ValueError(f'{name} must be an integer >= 0, got {value!r}')
+        parse_map_kinds(self.map_kinds, 'map_kinds')
         if self.start not in ('hilbert', 'random'):
             raise ValueError(f"start must be 'hilbert' or 'random', got {self.start!r}")
         for name in ('reward_zone_reward', 'new_cell_reward', 'step_cost', 'blocked_penalty',
@@ -123,3 +126,10 @@ class EnvConfig:
 def evaluation_horizon(free_cells: int, num_agents: int) -> int:
     """docs/design.md's evaluation horizon: ceil(2 F / N) steps."""
     return int(math.ceil(2 * int(free_cells) / int(num_agents)))
+
+
+def generated_map(config: EnvConfig, index: int, seed: int) -> GridMap:
+    """Return generated map `index` of a pool or an evaluation: kind map_kinds[index % K], `seed`."""
+    kinds = parse_map_kinds(config.map_kinds, 'map_kinds')
+    return generate_kind(kinds[int(index) % len(kinds)], config.width, config.height,
+                         config.obstacle_density, config.reward_zones, seed=seed)

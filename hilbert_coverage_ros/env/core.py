@@ -42,10 +42,11 @@ episode terminates when every free cell is visited and is truncated at the horiz
 from collections.abc import Sequence
 from typing import Optional
 
-from hilbert_coverage_ros.core import grid, map_files
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
 from hilbert_coverage_ros.core.visits import VisitCounter
-from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon, NUM_ACTIONS
+from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon, \
+    generated_map, NUM_ACTIONS
 from hilbert_coverage_ros.env.layout import (AGENT_BIT, gather_window, MapLayout, REWARD_BIT,
                                              VISITED_BIT, window_offsets)
 from hilbert_coverage_ros.planners.curve_guide import CurveGuide
@@ -103,9 +104,7 @@ class CoverageCore:
         self.pad = config.view_size // 2
         if maps is None:
             pool = config.map_pool or self.num_envs
-            maps = [grid.generate_map(config.width, config.height, config.obstacle_density,
-                                      config.reward_zones, seed=config.map_seed + j)
-                    for j in range(pool)]
+            maps = [generated_map(config, j, config.map_seed + j) for j in range(pool)]
         maps = list(maps)
         if not maps:
             raise ValueError('maps must hold at least one GridMap')

@@ -16,10 +16,12 @@
 Evaluation episodes on held-out maps for any team controller (a baseline or a policy's `act`).
 
 Protocol (docs/design.md): K episodes per (method, grid, agents), one per held-out map, all K run
-as one batch; map k is ``grid.generate_map(G, G, obstacle_density, reward_zones,
-seed=seed + 1000 + k)``, the same maps for every method and team size (training must keep its
+as one batch; map k is ``config.generated_map(G x G config, k, seed=seed + 1000 + k)`` (the i.i.d.
+generator ``grid.generate_map`` by default, ``map_kinds='rooms'`` the floor plans of
+`structured_maps`), the same maps for every method and team size (training must keep its
 map seeds out of seed + 1000 ... seed + 1000 + K - 1, e.g. below 1000, to keep these held
-out). Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early
+out). On a fixed map (`evaluate_on_map`, e.g. a team's floor plan) the seeds vary the starts
+instead: episode k's N agents start on distinct free cells drawn with seed + 1000 + k. Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early
 when covered, and the reward is unshaped (every method is scored on the same task reward).
 Metrics come from the final visit grids through `metrics`.
 """
@@ -28,8 +30,9 @@ from collections.abc import Callable, Sequence
 from typing import Optional, Union
 
 from hilbert_coverage_ros.core import metrics
-from hilbert_coverage_ros.core.grid import generate_map, GridMap
+from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
+from hilbert_coverage_ros.env.config import generated_map
 from hilbert_coverage_ros.planners.base import Baseline
 import numpy as np
 
@@ -54,20 +57,35 @@ def evaluation_maps(grid: int, episodes: int, seed: int, config: Optional[EnvCon
     """Return the K held-out maps of a G x G evaluation with `seed` (see the module docstring)."""
     if isinstance(episodes, bool) or int(episodes) != episodes or episodes < 1:
         raise ValueError(f'episodes must be an integer >= 1, got {episodes!r}')
-    cfg = config or EnvConfig()
-    return [generate_map(grid, grid, cfg.obstacle_density, cfg.reward_zones,
-                         seed=int(seed) + HELD_OUT_SEED_OFFSET + k) for k in range(int(episodes))]
+    cfg = (config or EnvConfig()).replace(width=int(grid), height=int(grid))
+    return [generated_map(cfg, k, int(seed) + HELD_OUT_SEED_OFFSET + k)
+            for k in range(int(episodes))]
 
 
-def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap]) -> dict:
+def map_starts(grid_map: GridMap, agents: int, episodes: int, seed: int) -> np.ndarray:
+    """Return (K, N, 2) (x, y) starts on a fixed map: episode k's drawn with seed + 1000 + k."""
+    free = np.flatnonzero(np.asarray(grid_map.free_mask, dtype=bool))
+    if agents > len(free):
+        raise ValueError(f'agents={agents} exceeds the {len(free)} free cells of the map')
+    width = grid_map.free_mask.shape[1]
+    cells = [np.random.default_rng(int(seed) + HELD_OUT_SEED_OFFSET + k).choice(
+        free, size=int(agents), replace=False) for k in range(int(episodes))]
+    flat = np.asarray(cells, dtype=np.int64).reshape(int(episodes), int(agents))
+    return np.stack([flat % width, flat // width], axis=-1)
+
+
+def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap],
+                 starts: Optional[np.ndarray] = None) -> dict:
     """
     Run one evaluation episode per map, batched; return per-episode arrays.
+
+    `starts`, (K, N, 2) (x, y), overrides the start rule (`CoverageCore.reset`).
 
     Keys: coverage_ratio, redundancy, revisits_per_unique_cell, coverage_time (steps),
     reward (team return), steps (episode length), horizon, completed (bool).
     """
     core = CoverageCore(config, num_envs=len(maps), seed=0, maps=maps)
-    obs = core.reset()
+    obs = core.reset(starts=starts)
     baseline = controller if isinstance(controller, Baseline) else None
     if baseline is not None:
         baseline.reset(core)
@@ -123,14 +141,33 @@ def evaluate(controller: TeamController, method: str, grid: int, agents: int, ep
     return summarise(method, grid, agents, run_episodes(controller, config, maps), seed)
 
 
+def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, agents: int,
+                    episodes: int, seed: int, base: Optional[EnvConfig] = None) -> dict:
+    """
+    Evaluate `controller` K times on one fixed map, the seeds varying the starts (`map_starts`).
+
+    The result dict has the keys of `evaluate`, ``grid`` the map's larger side, plus
+    ``map_shape`` [rows, cols] and ``start_seeds`` in place of ``map_seeds``.
+    """
+    height, width = np.shape(grid_map.free_mask)
+    config = evaluation_config(width, agents, base).replace(height=height)
+    starts = map_starts(grid_map, agents, episodes, seed)
+    result = summarise(method, max(height, width), agents,
+                       run_episodes(controller, config, [grid_map] * len(starts), starts), seed)
+    result['start_seeds'] = result.pop('map_seeds')
+    result['map_shape'] = [int(height), int(width)]
+    return result
+
+
 def markdown_table(results: Sequence[dict]) -> str:
     """Return a Markdown table of results: mean +- std per method, grid and team size."""
     lines = ['| method | grid | agents | coverage ratio | redundancy | coverage time (steps) '
              '| completed | episodes |',
              '|---|---|---|---|---|---|---|---|']
     for r in results:
+        where = r.get('map') or f'{r["grid"]}x{r["grid"]}'  # a fixed map by its file
         lines.append(
-            f'| {r["method"]} | {r["grid"]}x{r["grid"]} | {r["agents"]} '
+            f'| {r["method"]} | {where} | {r["agents"]} '
             f'| {r["coverage_ratio"]:.3f} ± {r["coverage_ratio_std"]:.3f} '
             f'| {r["redundancy"]:.3f} ± {r["redundancy_std"]:.3f} '
             f'| {r["coverage_time"]:.1f} ± {r.get("coverage_time_std", 0.0):.1f} '

@@ -21,6 +21,12 @@ Policies are loaded only when ``--policy`` is given, so baselines never import t
 ``--runs hppo='runs/hppo_s*' ...`` adds the T_conv table of those training logs (mean over
 seeds, 95 % t-interval) to the JSON (``t_conv``) and the Markdown; ``--plots DIR`` writes the
 paper-style figures of the results (and learning curves of ``--runs``).
+
+Maps: ``--maps iid`` (default) generates held-out maps of i.i.d. obstacles, ``--maps rooms`` held-out
+floor plans of rooms, corridors, doors and halls (`core.structured_maps`), both seeded
+seed+1000+k. ``--map YAML`` (repeatable, instead of ``--grid``) evaluates on a fixed nav2 map,
+coarsened to ``--cell-size`` cells (`rl.map_sources`); there episode k's starts are drawn with seed
+seed+1000+k (`env.episodes.evaluate_on_map`).
 """
 
 import argparse
@@ -31,8 +37,10 @@ import time
 from typing import Optional
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
+from hilbert_coverage_ros.core.structured_maps import MAP_KINDS
 from hilbert_coverage_ros.env.config import EnvConfig
-from hilbert_coverage_ros.env.episodes import evaluate, markdown_table
+from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map, markdown_table
+from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan
 from hilbert_coverage_ros.planners.registry import BASELINES, make_baseline
 
 
@@ -59,7 +67,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--baseline', nargs='+', default=[], metavar='NAME',
                         help=f'baselines: {", ".join(BASELINES)} or all')
     parser.add_argument('--agents', type=int_list, default=[4], help='team sizes, e.g. 4,8')
-    parser.add_argument('--grid', type=int_list, default=[32], help='grid sides, e.g. 32,64')
+    parser.add_argument('--grid', type=int_list, default=None,
+                        help='grid sides of the generated maps, e.g. 32,64 (default 32)')
+    parser.add_argument('--maps', choices=MAP_KINDS, default='iid',
+                        help='generated held-out maps: iid obstacles or rooms (floor plans); '
+                             'default %(default)s')
+    parser.add_argument('--map', action='append', default=[], metavar='YAML',
+                        help='a fixed nav2 map instead of generated ones (the seeds vary the '
+                             'starts); repeatable')
+    parser.add_argument('--cell-size', type=float, default=CELL_SIZE_M, metavar='M',
+                        help='coverage cell a fine --map is coarsened to, m (default '
+                             '%(default)s)')
     parser.add_argument('--episodes', type=int, default=5, help='episodes (held-out maps)')
     parser.add_argument('--seed', type=int, default=0, help='evaluation seed')
     parser.add_argument('--obstacle-density', type=float, default=EnvConfig.obstacle_density,
@@ -90,6 +108,17 @@ def _baseline_names(names: list) -> list:
     return list(names)
 
 
+def _map_sources(args: argparse.Namespace) -> list:
+    """Return the grid sides to generate maps of, or the fixed maps as (path, GridMap)."""
+    if not args.map:
+        return args.grid or [32]
+    if args.grid is not None:
+        raise ValueError('give --grid (generated maps) or --map (fixed maps), not both')
+    if args.maps != 'iid':
+        raise ValueError(f'--maps {args.maps} generates maps; it cannot go with --map')
+    return [(path, load_floor_plan(path, args.cell_size)) for path in args.map]
+
+
 def _load_policy(name: str):
     try:
         from hilbert_coverage_ros.policy import load_policy
@@ -118,7 +147,9 @@ def run(args: argparse.Namespace) -> dict:
         raise ValueError(f'--episodes must be >= 1, got {args.episodes}')
     if not args.policy and not args.baseline and not args.runs:
         raise ValueError('give --policy, --baseline and/or --runs')
-    base = EnvConfig(obstacle_density=args.obstacle_density, reward_zones=args.reward_zones)
+    base = EnvConfig(obstacle_density=args.obstacle_density, reward_zones=args.reward_zones,
+                     map_kinds=args.maps)
+    grids = _map_sources(args)
     methods = []
     for name in _baseline_names(args.baseline):
         methods.append((name, base, lambda name=name: make_baseline(name, args.seed)))
@@ -133,14 +164,21 @@ def run(args: argparse.Namespace) -> dict:
         methods.append((label, config, lambda policy=policy: _actor(policy, args)))
     results = []
     for method, config, make_actor in methods:
-        for grid in args.grid:
+        for grid in grids:
             for agents in args.agents:
                 start = time.perf_counter()
-                result = evaluate(make_actor(), method, grid, agents, args.episodes, args.seed,
-                                  base=config)
+                if isinstance(grid, int):
+                    result = evaluate(make_actor(), method, grid, agents, args.episodes,
+                                      args.seed, base=config)
+                    result['maps'] = args.maps
+                else:
+                    result = evaluate_on_map(make_actor(), method, grid[1], agents,
+                                             args.episodes, args.seed, base=config)
+                    result['map'] = grid[0]
                 result['wall_time_s'] = time.perf_counter() - start
                 results.append(result)
-                print(f'{method:>14} {grid}x{grid} N={agents:<3} coverage '
+                where = result.get('map') or f'{grid}x{grid} {args.maps}'
+                print(f'{method:>14} {where} N={agents:<3} coverage '
                       f'{result["coverage_ratio"]:.3f}±{result["coverage_ratio_std"]:.3f} '
                       f'redundancy {result["redundancy"]:.3f}±{result["redundancy_std"]:.3f} '
                       f'time {result["coverage_time"]:.1f} ({result["wall_time_s"]:.1f} s)',

@@ -101,10 +101,11 @@ class GymVecEnv:
 class CoverageVecEnv:
     """Adapter of ``env.CoverageCore`` (B envs x N agents, auto-reset) to :class:`VecEnv`."""
 
-    def __init__(self, config, num_envs: int, seed: int = 0):
+    def __init__(self, config, num_envs: int, seed: int = 0, maps: Optional[list] = None):
+        """Build `num_envs` copies on `maps` (a pool, see CoverageCore), else generated maps."""
         from hilbert_coverage_ros.env.core import CoverageCore
         self.config = config.replace(auto_reset=True)
-        self.core = CoverageCore(self.config, num_envs=num_envs, seed=seed)
+        self.core = CoverageCore(self.config, num_envs=num_envs, seed=seed, maps=maps)
         self.num_envs, self.num_agents = num_envs, self.config.num_agents
         self.num_slots = num_envs * self.num_agents
         self.observation_width = self.config.observation_width

@@ -1,0 +1,64 @@
+# Copyright 2026 The hilbert_coverage_ros Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The fixed maps ``rl.train --map`` and ``rl.evaluate --map`` take: floor plans as coverage grids."""
+
+from pathlib import Path
+
+from hilbert_coverage_ros.core import map_files
+from hilbert_coverage_ros.core.grid import GridMap
+import numpy as np
+
+CELL_SIZE_M = 2.0  # the coverage cell a fine floor plan is coarsened to (the robot's scale)
+
+
+def load_floor_plan(yaml_path, cell_size_m: float = CELL_SIZE_M) -> GridMap:
+    """Return a nav2 map file as a coverage grid of `cell_size_m` cells."""
+    path = Path(yaml_path)
+    if not path.is_file():
+        raise ValueError(f'--map: no map file {str(path)!r}')
+    if not float(cell_size_m) > 0.0:
+        raise ValueError(f'--cell-size must be > 0 m, got {cell_size_m!r}')
+    return map_files.load_map(path)
+
+
+def pad_maps(maps: list) -> list:
+    """
+    Return `maps` padded with obstacle cells to their common (largest) shape, at the top right.
+
+    Padding adds no free cell, so coverage, the Hilbert order's cells and the borders between
+    free cells are those of the map (its open_east / open_north are carried over).
+    """
+    height = max(m.free_mask.shape[0] for m in maps)
+    width = max(m.free_mask.shape[1] for m in maps)
+    return [_pad(m, height, width) for m in maps]
+
+
+def _pad(grid_map: GridMap, height: int, width: int) -> GridMap:
+    rows, cols = grid_map.free_mask.shape
+    if (rows, cols) == (height, width):
+        return grid_map
+
+    def grow(array, shape):
+        if array is None:
+            return None
+        out = np.zeros(shape, dtype=bool)
+        out[:array.shape[0], :array.shape[1]] = array
+        return out
+
+    return GridMap(free_mask=grow(grid_map.free_mask, (height, width)),
+                   reward_mask=grow(grid_map.reward_mask, (height, width)),
+                   resolution=grid_map.resolution, origin=grid_map.origin,
+                   open_east=grow(grid_map.open_east, (height, width - 1)),
+                   open_north=grow(grid_map.open_north, (height - 1, width)))
