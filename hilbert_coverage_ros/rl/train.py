@@ -26,6 +26,14 @@ The Hilbert variants (``hdqn``, ``hppo``) switch on state augmentation (normalis
 in the observation), curve-guided exploration and potential-based Hilbert shaping; each can be
 ablated. ``--hilbert-feature direction`` also appends the one-hot curve-guided action (reported
 as ``<algo>+dir``).
+
+Maps: ``--maps iid,rooms`` trains on generated maps of both kinds (the pool alternates between
+them; default ``iid``, ``rooms`` the floor plans of `core.structured_maps`). ``--map YAML``
+(repeatable) adds a team's own floor plans, coarsened to ``--cell-size`` cells: ``--map-fraction
+P`` (default 1) of the ``--envs`` copies, round(P * envs) and at least one, so about that share of
+the training samples, run on them (padded to one shape, cycled through episode by episode), the
+rest on generated maps. The periodic evaluation stays on held-out generated maps; the final one
+adds every ``--map`` (its starts drawn per episode, `env.episodes.evaluate_on_map`).
 """
 
 import argparse
@@ -43,10 +51,12 @@ from typing import Optional
 
 from hilbert_coverage_ros import __version__
 from hilbert_coverage_ros.cli import OneLineErrorParser
+from hilbert_coverage_ros.core.structured_maps import parse_map_kinds
 from hilbert_coverage_ros.env.config import EnvConfig, GAMMA
-from hilbert_coverage_ros.env.episodes import evaluate
+from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map
 from hilbert_coverage_ros.rl.checkpoint import load_checkpoint, save_checkpoint, save_policy
 from hilbert_coverage_ros.rl.dqn import DQN, DQNConfig
+from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan, pad_maps
 from hilbert_coverage_ros.rl.networks import NetworkSpec
 from hilbert_coverage_ros.rl.ppo import PPO, PPOConfig
 from hilbert_coverage_ros.rl.vec import ConcatVecEnv, CoverageVecEnv, STEPS_DEFINITION
@@ -113,6 +123,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--small-envs', type=int, default=0,
                    help='extra copies on 5x5 maps (1 agent, random start) for the Spot grid')
     p.add_argument('--map-pool', type=int, default=32, help='training maps cycled through')
+    p.add_argument('--maps', default='iid', metavar='KINDS',
+                   help="generated map kinds: iid, rooms or 'iid,rooms' (alternating)")
+    p.add_argument('--map', action='append', default=[], metavar='YAML',
+                   help='also train on this nav2 map (coarsened); repeatable')
+    p.add_argument('--map-fraction', type=float, default=None, metavar='P',
+                   help='share of the --envs copies on the --map maps, (0, 1] (default 1)')
+    p.add_argument('--cell-size', type=float, default=CELL_SIZE_M, metavar='M',
+                   help='coverage cell a fine --map is coarsened to, m (default %(default)s)')
     p.add_argument('--eval-interval', type=int, default=10_000)
     p.add_argument('--eval-episodes', type=int, default=2)
     p.add_argument('--final-eval-episodes', type=int, default=5)
@@ -141,6 +159,11 @@ def check_args(args) -> None:
         raise ValueError(f'--threads must be <= {cpus} (the CPUs here), got {args.threads}')
     if not math.isfinite(args.shaping_alpha):
         raise ValueError(f'--shaping-alpha must be finite, got {args.shaping_alpha}')
+    parse_map_kinds(args.maps, '--maps')
+    if args.map_fraction is not None and not args.map:
+        raise ValueError('--map-fraction needs --map')
+    if args.map_fraction is not None and not 0.0 < args.map_fraction <= 1.0:
+        raise ValueError(f'--map-fraction must be in (0, 1], got {args.map_fraction}')
     if not POLICY_NAME.fullmatch(args.name):
         raise ValueError("--name must be a plain file name of letters, digits, '_', '+' and '-' "
                          f"(no '/', '.', '..'; not empty), got {args.name!r}")
@@ -165,7 +188,7 @@ def variant(args) -> dict:
 def env_config(args, v: dict, gamma: float) -> EnvConfig:
     """Environment settings of the main training grid."""
     return EnvConfig(width=args.grid, height=args.grid, num_agents=args.agents,
-                     map_seed=args.seed * 100, map_pool=args.map_pool,
+                     map_seed=args.seed * 100, map_pool=args.map_pool, map_kinds=args.maps,
                      hilbert_index_obs=v['state_aug'], curve_action_obs=v['direction_feature'],
                      hilbert_shaping=v['shaping'], shaping_alpha=args.shaping_alpha,
                      shaping_gamma=gamma)
@@ -200,15 +223,27 @@ def make_agent(algo_cfg, env, spec: NetworkSpec):
     return DQN(env, spec, algo_cfg)
 
 
+def map_copies(args) -> int:
+    """Return how many of the --envs copies run on the --map maps (0 without --map)."""
+    if not args.map:
+        return 0
+    fraction = 1.0 if args.map_fraction is None else args.map_fraction
+    return min(args.envs, max(1, round(fraction * args.envs)))
+
+
 def evaluate_greedy(model: torch.nn.Module, config: EnvConfig, episodes: int,
-                    seed: int) -> dict:
-    """Greedy (argmax) episodes of ``evaluation.evaluate`` on held-out maps; mean figures."""
+                    seed: int, grid_map=None) -> dict:
+    """Greedy (argmax) episodes on held-out maps (or on the fixed `grid_map`); mean figures."""
     def act(obs: np.ndarray) -> np.ndarray:
         with torch.inference_mode():
             return model.greedy_logits(torch.from_numpy(obs)).argmax(1).numpy()
 
-    result = evaluate(act, 'training', config.width, config.num_agents, episodes, seed,
-                      base=config)
+    if grid_map is not None:
+        result = evaluate_on_map(act, 'training', grid_map, config.num_agents, episodes, seed,
+                                 base=config)
+    else:
+        result = evaluate(act, 'training', config.width, config.num_agents, episodes, seed,
+                          base=config)
     return {k: result[k] for k in ('reward', 'coverage_ratio', 'redundancy', 'coverage_time',
                                    'episodes')}
 
@@ -269,10 +304,18 @@ def train(args) -> dict:
     v = variant(args)
     algo_cfg = algorithm_config(args, v)
     cfg = env_config(args, v, algo_cfg.gamma)
-    parts = [CoverageVecEnv(cfg, args.envs, seed=args.seed)]
+    floor_plans = [load_floor_plan(path, args.cell_size) for path in args.map]
+    on_maps = map_copies(args)
+    parts = [CoverageVecEnv(cfg, args.envs - on_maps, seed=args.seed)] if on_maps < args.envs \
+        else []
     if args.small_envs:
         parts.append(CoverageVecEnv(small_config(cfg, args.seed), args.small_envs,
                                     seed=args.seed + 1))
+    if on_maps:
+        padded = pad_maps(floor_plans)
+        height, width = padded[0].free_mask.shape
+        parts.append(CoverageVecEnv(cfg.replace(width=width, height=height), on_maps,
+                                    seed=args.seed + 2, maps=padded))
     env = parts[0] if len(parts) == 1 else ConcatVecEnv(parts)
     spec = NetworkSpec(extra_features=cfg.observation_width - 4 * cfg.view_size ** 2,
                        grid_size=cfg.view_size)
@@ -335,6 +378,9 @@ def train(args) -> dict:
     if args.small_envs:
         evaluation[f'{SMALL_GRID}x{SMALL_GRID}_1_agent'] = evaluate_greedy(
             model, small_config(cfg, args.seed), args.final_eval_episodes, 0)
+    for path, grid_map in zip(args.map, floor_plans, strict=True):
+        evaluation[f'{Path(path).stem}_{args.agents}_agents'] = evaluate_greedy(
+            model, cfg, args.final_eval_episodes, 0, grid_map)
     logger.close()
     metadata = {
         'name': args.name,
@@ -348,6 +394,7 @@ def train(args) -> dict:
             'small_env_config': asdict(small_config(cfg, args.seed)) if args.small_envs
             else None,
             'small_env_copies': args.small_envs,
+            'maps': list(args.map), 'map_env_copies': on_maps, 'cell_size_m': args.cell_size,
             'guided_log_prob': args.guided_log_prob if v['family'] == 'ppo' else None,
         },
         'evaluation': {'protocol': 'greedy (argmax); hilbert_coverage_ros.env.episodes.evaluate, '
