@@ -77,9 +77,7 @@ def generate_rooms(width: int, height: int, reward_zones: int = 20, seed=None,
     resolution = check_resolution(resolution)
     origin = (check_coordinate(origin[0], 'origin x'), check_coordinate(origin[1], 'origin y'))
     rng = np.random.default_rng(seed)
-    plan = _FloorPlan(int(width), int(height), rng)
-    plan.build()
-    free = plan.free
+    free = floor_plan(int(width), int(height), rng).free
     if free_components(free)[1] != 1:  # the construction rules this out; never hand one out
         raise RuntimeError(f'generate_rooms({width}, {height}, seed={seed!r}) is not connected')
     free_cells = np.flatnonzero(free)
@@ -90,10 +88,18 @@ def generate_rooms(width: int, height: int, reward_zones: int = 20, seed=None,
     return GridMap(free_mask=free, reward_mask=reward, resolution=resolution, origin=origin)
 
 
-class _FloorPlan:
-    """The partition in progress: free cells, door cells and the regions still to split."""
+def floor_plan(width: int, height: int, rng: np.random.Generator) -> 'FloorPlan':
+    """Draw the walls and doors of a `width` x `height` floor plan from `rng`."""
+    plan = FloorPlan(width, height, rng)
+    plan.build()
+    return plan
+
+
+class FloorPlan:
+    """A partition: ``free`` and ``door`` bool [row, col] (door cells are free wall gaps)."""
 
     def __init__(self, width: int, height: int, rng: np.random.Generator) -> None:
+        """Start from one open region of `width` x `height` cells."""
         self.free = np.ones((height, width), dtype=bool)
         self.door = np.zeros((height, width), dtype=bool)
         self.rng = rng
@@ -164,7 +170,8 @@ class _FloorPlan:
         line[...] = False
         door = np.zeros(length, dtype=bool)
         for k in range(count):  # door k in the k-th of `count` equal stretches of the wall
-            start, stop = k * length // count, (k + 1) * length // count
+            start = k * length // count
+            stop = (k + 1) * length // count - (k < count - 1)  # a wall cell between doors
             size = min(int(self.rng.integers(1, 3)), stop - start)
             at = int(self.rng.integers(start, stop - size + 1))
             door[at:at + size] = True

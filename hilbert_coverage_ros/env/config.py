@@ -129,7 +129,7 @@ def evaluation_horizon(free_cells: int, num_agents: int) -> int:
 
 
 def generated_map(config: EnvConfig, index: int, seed: int) -> GridMap:
-    """Return generated map `index` of a pool or an evaluation: kind map_kinds[index % K], `seed`."""
+    """Return map `index` of a generated pool or evaluation: kind map_kinds[index % K], `seed`."""
     kinds = parse_map_kinds(config.map_kinds, 'map_kinds')
     return generate_kind(kinds[int(index) % len(kinds)], config.width, config.height,
                          config.obstacle_density, config.reward_zones, seed=seed)

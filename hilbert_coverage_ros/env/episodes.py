@@ -21,8 +21,9 @@ generator ``grid.generate_map`` by default, ``map_kinds='rooms'`` the floor plan
 `structured_maps`), the same maps for every method and team size (training must keep its
 map seeds out of seed + 1000 ... seed + 1000 + K - 1, e.g. below 1000, to keep these held
 out). On a fixed map (`evaluate_on_map`, e.g. a team's floor plan) the seeds vary the starts
-instead: episode k's N agents start on distinct free cells drawn with seed + 1000 + k. Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early
-when covered, and the reward is unshaped (every method is scored on the same task reward).
+instead: episode k's N agents start on distinct free cells drawn with seed + 1000 + k.
+Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early when
+covered, and the reward is unshaped (every method is scored on the same task reward).
 Metrics come from the final visit grids through `metrics`.
 """
 

@@ -22,8 +22,8 @@ Policies are loaded only when ``--policy`` is given, so baselines never import t
 seeds, 95 % t-interval) to the JSON (``t_conv``) and the Markdown; ``--plots DIR`` writes the
 paper-style figures of the results (and learning curves of ``--runs``).
 
-Maps: ``--maps iid`` (default) generates held-out maps of i.i.d. obstacles, ``--maps rooms`` held-out
-floor plans of rooms, corridors, doors and halls (`core.structured_maps`), both seeded
+Maps: ``--maps iid`` (default) generates held-out maps of i.i.d. obstacles, ``--maps rooms``
+held-out floor plans of rooms, corridors, doors and halls (`core.structured_maps`), both seeded
 seed+1000+k. ``--map YAML`` (repeatable, instead of ``--grid``) evaluates on a fixed nav2 map,
 coarsened to ``--cell-size`` cells (`rl.map_sources`); there episode k's starts are drawn with seed
 seed+1000+k (`env.episodes.evaluate_on_map`).
@@ -40,8 +40,8 @@ from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core.structured_maps import MAP_KINDS
 from hilbert_coverage_ros.env.config import EnvConfig
 from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map, markdown_table
-from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan
 from hilbert_coverage_ros.planners.registry import BASELINES, make_baseline
+from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan
 
 
 def int_list(text: str) -> list:

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The fixed maps ``rl.train --map`` and ``rl.evaluate --map`` take: floor plans as coverage grids."""
+"""The fixed maps of ``rl.train --map`` and ``rl.evaluate --map``: floor plans as grids."""
 
 from pathlib import Path
 
