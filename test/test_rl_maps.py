@@ -17,6 +17,9 @@
 import json
 import math
 
+from hilbert_coverage_ros.core.coarsen import CoarsenSettings, load_coverage_map
+from hilbert_coverage_ros.core.floor_plan import FloorPlanSpec, render_floor_plan, \
+    write_floor_plan
 from hilbert_coverage_ros.core.grid import GridMap
 from hilbert_coverage_ros.core.map_files import save_map
 from hilbert_coverage_ros.core.structured_maps import generate_rooms
@@ -37,6 +40,23 @@ def floor_plan(tmp_path):
     path = tmp_path / 'plan.yaml'
     save_map(generate_rooms(14, 10, reward_zones=2, seed=5, resolution=2.0), path)
     return path
+
+
+@pytest.fixture(scope='module')
+def fine_plan(tmp_path_factory):
+    spec = FloorPlanSpec(width_m=16.0, height_m=12.0, resolution=0.05, seed=2)
+    return write_floor_plan(render_floor_plan(spec), tmp_path_factory.mktemp('fine'))[0]
+
+
+def test_evaluate_map_coarsens_a_fine_floor_plan(fine_plan, tmp_path):
+    out = tmp_path / 'f.json'
+    assert evaluate.main(['--baseline', 'frontier', '--map', str(fine_plan), '--agents', '2',
+                          '--episodes', '2', '--cell-size', '1.0', '--json', str(out)]) == 0
+    (result,) = json.loads(out.read_text())['results']
+    coarse = load_coverage_map(fine_plan, CoarsenSettings(cell_size_m=1.0))
+    assert result['map_shape'] == list(coarse.free_mask.shape)  # 1 m cells, not 5 cm pixels
+    assert result['horizon'] == math.ceil(2 * coarse.free_mask.sum() / 2)
+    assert result['coverage_ratio'] == 1.0
 
 
 def test_evaluate_maps_rooms_runs_on_the_held_out_floor_plans(tmp_path):
@@ -105,14 +125,12 @@ def test_train_on_a_mix_of_kinds_and_a_floor_plan(floor_plan, tmp_path, capsys):
     assert training['env_config']['map_kinds'] == 'iid,rooms'
 
 
-def test_train_on_floor_plans_only(floor_plan, tmp_path, capsys):
-    other = tmp_path / 'other.yaml'
-    save_map(generate_rooms(9, 12, reward_zones=0, seed=6, resolution=2.0), other)
+def test_train_on_floor_plans_only(floor_plan, fine_plan, tmp_path, capsys):
     assert train.main([*TRAIN, '--algo', 'dqn', '--name', 'own', '--out-dir',
                        str(tmp_path / 'pol'), '--log-dir', str(tmp_path / 'log'), '--map',
-                       str(floor_plan), '--map', str(other)]) == 0
+                       str(floor_plan), '--map', str(fine_plan)]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(summary['evaluation']) >= {'plan_2_agents', 'other_2_agents'}
+    assert set(summary['evaluation']) >= {'plan_2_agents', f'{fine_plan.stem}_2_agents'}
 
 
 @pytest.mark.parametrize('extra, message', [

@@ -41,7 +41,7 @@ def test_same_seed_same_map_other_seed_other_map():
 @pytest.mark.parametrize('size, rooms', [(16, 1), (32, 3), (64, 12)])  # 16: may be one hall
 def test_doors_of_one_or_two_cells_join_two_rooms_each(size, rooms):
     for seed in range(5):
-        plan = structured_maps.floor_plan(size, size, np.random.default_rng(seed))
+        plan = structured_maps.room_layout(size, size, np.random.default_rng(seed))
         assert plan.free[plan.door].all()
         # Without its doors the free space falls apart into rooms (halls, corridors).
         room_of, count = ndimage.label(plan.free & ~plan.door)
@@ -62,7 +62,7 @@ def test_floor_plans_have_walls_rooms_and_halls_at_64():
     for seed in range(8):
         m = structured_maps.generate_rooms(64, 64, seed=seed)
         fractions.append(1.0 - m.free_mask.mean())
-        plan = structured_maps.floor_plan(64, 64, np.random.default_rng(seed))
+        plan = structured_maps.room_layout(64, 64, np.random.default_rng(seed))
         sizes = np.bincount(ndimage.label(plan.free & ~plan.door)[0].ravel())[1:]
         largest.append(sizes.max())
     assert 0.1 < np.mean(fractions) < 0.3  # walls, not i.i.d. clutter (0.1 by default)

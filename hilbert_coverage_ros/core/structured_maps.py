@@ -77,7 +77,7 @@ def generate_rooms(width: int, height: int, reward_zones: int = 20, seed=None,
     resolution = check_resolution(resolution)
     origin = (check_coordinate(origin[0], 'origin x'), check_coordinate(origin[1], 'origin y'))
     rng = np.random.default_rng(seed)
-    free = floor_plan(int(width), int(height), rng).free
+    free = room_layout(int(width), int(height), rng).free
     if free_components(free)[1] != 1:  # the construction rules this out; never hand one out
         raise RuntimeError(f'generate_rooms({width}, {height}, seed={seed!r}) is not connected')
     free_cells = np.flatnonzero(free)
@@ -88,14 +88,14 @@ def generate_rooms(width: int, height: int, reward_zones: int = 20, seed=None,
     return GridMap(free_mask=free, reward_mask=reward, resolution=resolution, origin=origin)
 
 
-def floor_plan(width: int, height: int, rng: np.random.Generator) -> 'FloorPlan':
+def room_layout(width: int, height: int, rng: np.random.Generator) -> 'RoomLayout':
     """Draw the walls and doors of a `width` x `height` floor plan from `rng`."""
-    plan = FloorPlan(width, height, rng)
+    plan = RoomLayout(width, height, rng)
     plan.build()
     return plan
 
 
-class FloorPlan:
+class RoomLayout:
     """A partition: ``free`` and ``door`` bool [row, col] (door cells are free wall gaps)."""
 
     def __init__(self, width: int, height: int, rng: np.random.Generator) -> None:

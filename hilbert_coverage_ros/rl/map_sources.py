@@ -16,21 +16,25 @@
 
 from pathlib import Path
 
-from hilbert_coverage_ros.core import map_files
-from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.core.coarsen import CoarsenSettings, load_coverage_map
+from hilbert_coverage_ros.core.grid import check_resolution, GridMap
 import numpy as np
 
-CELL_SIZE_M = 2.0  # the coverage cell a fine floor plan is coarsened to (the robot's scale)
+CELL_SIZE_M = CoarsenSettings.cell_size_m  # the coverage cell a fine floor plan is coarsened to
 
 
 def load_floor_plan(yaml_path, cell_size_m: float = CELL_SIZE_M) -> GridMap:
-    """Return a nav2 map file as a coverage grid of `cell_size_m` cells."""
+    """
+    Return a nav2 map file as a coverage grid of `cell_size_m` cells (`coarsen.load_coverage_map`).
+
+    A fine map (a SLAM map) is coarsened, the other thresholds at `CoarsenSettings`' Spot
+    defaults, its closed borders included; a map at the cell size or coarser is taken as it is.
+    """
     path = Path(yaml_path)
     if not path.is_file():
         raise ValueError(f'--map: no map file {str(path)!r}')
-    if not float(cell_size_m) > 0.0:
-        raise ValueError(f'--cell-size must be > 0 m, got {cell_size_m!r}')
-    return map_files.load_map(path)
+    settings = CoarsenSettings(cell_size_m=check_resolution(cell_size_m, '--cell-size'))
+    return load_coverage_map(path, settings)
 
 
 def pad_maps(maps: list) -> list:
