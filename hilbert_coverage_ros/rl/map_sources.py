@@ -15,9 +15,12 @@
 """The fixed maps of ``rl.train --map`` and ``rl.evaluate --map``: floor plans as grids."""
 
 from pathlib import Path
+from typing import Optional
 
 from hilbert_coverage_ros.core.coarsen import CoarsenSettings, load_coverage_map
 from hilbert_coverage_ros.core.grid import check_resolution, GridMap
+from hilbert_coverage_ros.env.config import EnvConfig
+from hilbert_coverage_ros.rl.vec import CoverageVecEnv
 import numpy as np
 
 CELL_SIZE_M = CoarsenSettings.cell_size_m  # the coverage cell a fine floor plan is coarsened to
@@ -35,6 +38,20 @@ def load_floor_plan(yaml_path, cell_size_m: float = CELL_SIZE_M) -> GridMap:
         raise ValueError(f'--map: no map file {str(path)!r}')
     settings = CoarsenSettings(cell_size_m=check_resolution(cell_size_m, '--cell-size'))
     return load_coverage_map(path, settings)
+
+
+def map_copies(envs: int, fraction: Optional[float]) -> int:
+    """Return how many of `envs` copies train on the fixed maps: round(P * envs), >= 1 (P = 1)."""
+    fraction = 1.0 if fraction is None else float(fraction)
+    return min(int(envs), max(1, round(fraction * int(envs))))
+
+
+def floor_plan_env(config: EnvConfig, maps: list, copies: int, seed: int) -> CoverageVecEnv:
+    """Return `copies` training envs cycling through `maps` (padded to one shape, `pad_maps`)."""
+    padded = pad_maps(maps)
+    height, width = padded[0].free_mask.shape
+    return CoverageVecEnv(config.replace(width=width, height=height), copies, seed=seed,
+                          maps=padded)
 
 
 def pad_maps(maps: list) -> list:

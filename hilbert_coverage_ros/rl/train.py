@@ -56,7 +56,8 @@ from hilbert_coverage_ros.env.config import EnvConfig, GAMMA
 from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map
 from hilbert_coverage_ros.rl.checkpoint import load_checkpoint, save_checkpoint, save_policy
 from hilbert_coverage_ros.rl.dqn import DQN, DQNConfig
-from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan, pad_maps
+from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, floor_plan_env, load_floor_plan, \
+    map_copies
 from hilbert_coverage_ros.rl.networks import NetworkSpec
 from hilbert_coverage_ros.rl.ppo import PPO, PPOConfig
 from hilbert_coverage_ros.rl.vec import ConcatVecEnv, CoverageVecEnv, STEPS_DEFINITION
@@ -223,14 +224,6 @@ def make_agent(algo_cfg, env, spec: NetworkSpec):
     return DQN(env, spec, algo_cfg)
 
 
-def map_copies(args) -> int:
-    """Return how many of the --envs copies run on the --map maps (0 without --map)."""
-    if not args.map:
-        return 0
-    fraction = 1.0 if args.map_fraction is None else args.map_fraction
-    return min(args.envs, max(1, round(fraction * args.envs)))
-
-
 def evaluate_greedy(model: torch.nn.Module, config: EnvConfig, episodes: int,
                     seed: int, grid_map=None) -> dict:
     """Greedy (argmax) episodes on held-out maps (or on the fixed `grid_map`); mean figures."""
@@ -305,17 +298,14 @@ def train(args) -> dict:
     algo_cfg = algorithm_config(args, v)
     cfg = env_config(args, v, algo_cfg.gamma)
     floor_plans = [load_floor_plan(path, args.cell_size) for path in args.map]
-    on_maps = map_copies(args)
+    on_maps = map_copies(args.envs, args.map_fraction) if args.map else 0
     parts = [CoverageVecEnv(cfg, args.envs - on_maps, seed=args.seed)] if on_maps < args.envs \
         else []
     if args.small_envs:
         parts.append(CoverageVecEnv(small_config(cfg, args.seed), args.small_envs,
                                     seed=args.seed + 1))
     if on_maps:
-        padded = pad_maps(floor_plans)
-        height, width = padded[0].free_mask.shape
-        parts.append(CoverageVecEnv(cfg.replace(width=width, height=height), on_maps,
-                                    seed=args.seed + 2, maps=padded))
+        parts.append(floor_plan_env(cfg, floor_plans, on_maps, seed=args.seed + 2))
     env = parts[0] if len(parts) == 1 else ConcatVecEnv(parts)
     spec = NetworkSpec(extra_features=cfg.observation_width - 4 * cfg.view_size ** 2,
                        grid_size=cfg.view_size)
