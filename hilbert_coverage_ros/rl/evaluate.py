@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--episodes', type=int, default=5, help='episodes (held-out maps)')
     parser.add_argument('--seed', type=int, default=0, help='evaluation seed')
     parser.add_argument('--obstacle-density', type=float, default=EnvConfig.obstacle_density,
-                        help='obstacle fraction of the generated maps')
+                        help='obstacle fraction of the generated iid maps')
     parser.add_argument('--reward-zones', type=int, default=EnvConfig.reward_zones,
                         help='reward-zone cells per generated map')
     parser.add_argument('--policy-epsilon', type=float, default=0.0,
