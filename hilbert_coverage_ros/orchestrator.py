@@ -42,7 +42,7 @@ from hilbert_coverage_ros.swarm.config import (
     SwarmConfig)
 from hilbert_coverage_ros.swarm.faults import parse_fault
 from hilbert_coverage_ros.swarm.observer import format_summary, SwarmObserver, SwarmResult
-from hilbert_coverage_ros.swarm.plot import write_plot
+from hilbert_coverage_ros.swarm.plot import swarm_backdrop, write_plot
 from hilbert_coverage_ros.swarm.runtimes import (
     DEFAULT_RUNTIME, load_runtime, RunOptions, RUNTIMES, runtimes_help)
 
@@ -76,13 +76,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help='generated map: obstacle fraction in [0, 1)')
     parser.add_argument('--map-seed', type=int, default=None, help='generated map: seed')
     parser.add_argument('--cell-size', type=float, default=None,
-                        help='m, generated map cells, in [0.001, 1000]')
+                        help="m, side of a coverage cell, in [0.001, 1000]: a generated map's "
+                        'cells, or the cells a loaded --map finer than this is coarsened to '
+                        "(default: the params file's map_cell_size_m)")
     parser.add_argument('--policy', default=None,
                         help="planner policy: shipped name, path or 'baseline:<name>'")
     parser.add_argument('--keep-out', dest='keep_out_zones', default=None,
                         metavar="'X0 Y0 X1 Y1; ...'",
                         help='keep-out rectangles, map-frame metres, for every planner, bridge, '
                         "simulator and the monitor (default: the params file's)")
+    parser.add_argument('--keepout-mask', dest='keepout_mask', default=None, metavar='YAML',
+                        help='nav2 keepout filter mask (map_server YAML, occupied = keep out) '
+                        'for every planner, bridge, simulator and the monitor, beside --keep-out')
     parser.add_argument('--params', type=Path, default=default_params_file(),
                         help='ROS 2 parameters file for every node (default: %(default)s)')
     parser.add_argument('--bag', type=Path, default=None,
@@ -137,17 +142,17 @@ def config_from_args(args: argparse.Namespace) -> SwarmConfig:
                        map_yaml=args.map_yaml, grid_width=width, grid_height=height,
                        density=args.density, map_seed=args.map_seed,
                        cell_size_m=args.cell_size, policy=args.policy,
-                       keep_out_zones=args.keep_out_zones)
+                       keep_out_zones=args.keep_out_zones, keepout_mask=args.keepout_mask)
 
 
-def write_outputs(args: argparse.Namespace, result: SwarmResult,
-                  observer: SwarmObserver) -> None:
+def write_outputs(args: argparse.Namespace, result: SwarmResult, observer: SwarmObserver,
+                  config: SwarmConfig) -> None:
     """Print the summary table; write the plot and the JSON the arguments ask for."""
     print(format_summary(result))
     if not args.no_plot:
         stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
         plot = args.plot or Path('out') / f'swarm_{stamp}.png'
-        write_plot(observer, plot)
+        write_plot(observer, plot, swarm_backdrop(config))
         print(f'plot {plot}')
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -164,7 +169,7 @@ def run(args: argparse.Namespace, stop: StopRequest) -> int:
     options = RunOptions(clock=ClockSettings(rate=float(args.rate)), verbose=args.verbose,
                          executor=args.executor, hosts=args.hosts, faults=faults)
     end = load_runtime(args.runtime).run(config, options, stop)
-    write_outputs(args, end.result, end.observer)
+    write_outputs(args, end.result, end.observer, config)
     if end.message is not None:
         print(end.message, file=sys.stderr)
     return end.code

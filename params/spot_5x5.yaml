@@ -20,6 +20,7 @@
     map_origin_y_m: 0.0
     keep_out_zones: ''            # map frame, the bridge's format and string: their
     keep_out_margin_m: 0.3        # cells are not coverage targets (swarm --keep-out)
+    keep_out_mask: ''             # nav2 keepout filter mask YAML (swarm --keepout-mask)
     policy: 'hppo_dir'            # shipped policy (policies/<name>.*) or 'baseline:<name>'
     policy_seed: 0
     horizon_cells: 24             # moves per plan: the whole 25-cell tour at once
@@ -64,6 +65,7 @@
     max_start_offset_m: 0.5       # m, refuse trajectories that start farther from the robot
     keep_out_zones: ''            # 'x_min y_min x_max y_max; ...' in metres
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
     setpoint_timeout_s: 2.0
     odom_timeout_s: 0.5
     control_period_s: 0.1
@@ -98,6 +100,7 @@
     seed: 0
     keep_out_zones: ''            # the robot's own no-go rectangles: give it the bridge's
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
 
 /coverage_monitor:
   ros__parameters:
@@ -112,6 +115,7 @@
     map_origin_y_m: 0.0
     keep_out_zones: ''
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
     robots: 1
     robot_prefix: 'robot_'
     publish_period_s: 1.0

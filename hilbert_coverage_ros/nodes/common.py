@@ -23,6 +23,7 @@ from typing import Any
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.robots import keep_out
+from hilbert_coverage_ros.robots import keepout_mask
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import check_ranges, INT64_MAX, param
@@ -146,15 +147,20 @@ class MapParams:
     keep_out_margin_m: float = param(safety.KEEP_OUT_MARGIN_M,
                                      'm, zones are inflated by footprint plus margin (the '
                                      "bridge's keep_out_margin_m)", lo=0.0, hi=100.0)
+    keep_out_mask: str = param(
+        '', 'nav2 keepout filter mask (map_server YAML; occupied pixels keep out, at their own '
+        'resolution and origin), beside keep_out_zones; empty: none. Give every node the same '
+        'file (keepout_mask.py)')
 
     def __post_init__(self) -> None:
-        """Refuse values outside their ranges and malformed zones."""
+        """Refuse values outside their ranges, malformed zones and an unreadable mask."""
         check_ranges(self)
         self.zones()
 
     def zones(self) -> list:
-        """Parse `keep_out_zones` into KeepOutZones (ValueError if malformed)."""
-        return safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
+        """Return the keep-out zones: `keep_out_zones`, then `keep_out_mask` (ValueError if bad)."""
+        return keepout_mask.keep_out_zones(self.keep_out_zones, self.keep_out_mask,
+                                           self.keep_out_margin_m)
 
 
 def map_from_params(params: MapParams) -> grid.GridMap:
@@ -162,7 +168,7 @@ def map_from_params(params: MapParams) -> grid.GridMap:
     Return the map the robots may cover (ValueError if the parameters describe none).
 
     The map YAML the parameters name, or the map they describe, less the cells of the keep-out
-    zones and the pockets they cut off (keep_out.coverable_map).
+    zones (the rectangles and the mask) and the pockets they cut off (keep_out.coverable_map).
     """
     if params.map_yaml:
         grid_map = map_files.load_map(params.map_yaml)

@@ -21,9 +21,10 @@ child 'base_link', twist in the child frame, with the model's drift and noise) a
 `ground_truth` (the true pose, frame 'map') every `ground_truth_every` steps. For the 2-D
 coverage simulation the `odom` frame coincides with `map` at start (REP 105 with an identity
 map -> odom transform), so the start pose parameters are map-frame metres and drift is the only
-difference between the two. The keep-out zones (`keep_out_zones`, the bridge's format) are the
-robot's own no-go regions in `map`: the model refuses commands into them and stops at their
-boundary (spot.kinematic), so a bridge fault alone cannot put the robot inside one.
+difference between the two. The keep-out zones (`keep_out_zones`, the bridge's format, and the
+nav2 mask `keep_out_mask`, robots.keepout_mask) are the robot's own no-go regions in `map`: the
+model refuses commands into them and stops at their boundary (spot.kinematic), so a bridge fault
+alone cannot put the robot inside one.
 """
 
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ from hilbert_coverage_ros.graph import GROUND_TRUTH_TOPIC, ODOM_TOPIC, SE2_TRAJE
 from hilbert_coverage_ros.nodes.common import (
     guarded, MAX_ACCELERATION_MPS2, MAX_ANGULAR_ACCELERATION_RADPS2, MAX_MAP_COORDINATE_M,
     MAX_SPEED_MPS, MAX_TURN_RATE_RADPS, MIN_LIMIT, now_ns, NS_PER_S, world_to_body)
+from hilbert_coverage_ros.robots import keepout_mask
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.spot.kinematic import KinematicConfig, KinematicSpot
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
@@ -99,6 +101,9 @@ class KinematicSimParams:
     keep_out_margin_m: float = param(safety.KEEP_OUT_MARGIN_M,
                                      'm, zones are inflated by footprint plus margin',
                                      lo=0.0, hi=100.0)
+    keep_out_mask: str = param(
+        '', "the robot's own nav2 keepout filter mask (map_server YAML, occupied pixels keep "
+        "out) in the world frame, beside keep_out_zones (give it the bridge's file); empty: none")
 
     def __post_init__(self) -> None:
         """Refuse values outside their ranges, and a start pose inside a keep-out zone."""
@@ -110,8 +115,9 @@ class KinematicSimParams:
                                  f'lies in keep-out zone {zone.name}')
 
     def zones(self) -> list:
-        """Parse `keep_out_zones` into the robot's KeepOutZones (ValueError if malformed)."""
-        return safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
+        """Return the robot's keep-out zones: `keep_out_zones`, then `keep_out_mask`."""
+        return keepout_mask.keep_out_zones(self.keep_out_zones, self.keep_out_mask,
+                                           self.keep_out_margin_m)
 
     def model_config(self) -> KinematicConfig:
         """Return the kinematic model's configuration (it validates the values)."""

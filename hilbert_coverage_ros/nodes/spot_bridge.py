@@ -33,6 +33,7 @@ from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, MAX_SPEED_MPS, MAX_TIME_S,
     MAX_TURN_RATE_RADPS, MIN_LIMIT, MIN_TIME_S, now_ns, NS_PER_S, Rejected, steady_clock)
 from hilbert_coverage_ros.robots import keep_apart
+from hilbert_coverage_ros.robots import keepout_mask
 from hilbert_coverage_ros.robots import registry
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_apart import swarm_member
@@ -74,6 +75,9 @@ class SpotBridgeParams:
     keep_out_margin_m: float = param(safety.KEEP_OUT_MARGIN_M,
                                      'm, zones are inflated by footprint plus margin',
                                      lo=0.0, hi=100.0)
+    keep_out_mask: str = param(
+        '', 'nav2 keepout filter mask (map_server YAML, occupied pixels keep out) in the command '
+        'frame, beside keep_out_zones; empty: none')
     setpoint_timeout_s: float = param(2.0, "s after a trajectory's end without a new one: stop",
                                       lo=MIN_TIME_S, hi=MAX_TIME_S)
     odom_timeout_s: float = param(0.5, 's without odometry: stop',
@@ -103,7 +107,12 @@ class SpotBridgeParams:
         check_ranges(self)
         if registry.sdk_kind(self.sdk).needs_hostname and not self.robot_hostname:
             raise ValueError(f'robot_hostname is required with sdk {self.sdk!r}')
-        safety.parse_keep_out_zones(self.keep_out_zones, self.keep_out_margin_m)
+        self.zones()
+
+    def zones(self) -> list:
+        """Return the keep-out zones: `keep_out_zones`, then `keep_out_mask` (ValueError if bad)."""
+        return keepout_mask.keep_out_zones(self.keep_out_zones, self.keep_out_mask,
+                                           self.keep_out_margin_m)
 
 
 def gate_trajectory(setpoints: conversions.Se2Setpoints, now_s: float,
@@ -145,7 +154,7 @@ class SpotBridgeNode:
         """Declare parameters, take the lease, create topics and keep-alive timers."""
         self.node = node
         self.params = p = declare_params(node, SpotBridgeParams)
-        self.zones = safety.parse_keep_out_zones(p.keep_out_zones, p.keep_out_margin_m)
+        self.zones = p.zones()
         self.pose: Optional[conversions.Odom2D] = None  # latest accepted odometry
         # The watchdog ages inputs on a clock that never steps: a jump of ROS time (a
         # /clock restart, an NTP step) must neither blind it nor trip it.

@@ -55,6 +55,8 @@ def _squares_hit(zone: KeepOutZone, low: np.ndarray, high: np.ndarray) -> np.nda
 
 def zone_cells(grid_map: GridMap, zone: KeepOutZone) -> np.ndarray:
     """Return bool [row, col]: the cells `zone` blocks (the module's rule), free or not."""
+    if not isinstance(zone, KeepOutZone):  # a raster zone: keepout_mask.KeepOutMask
+        return zone.blocked_cells(grid_map)
     res, origin = float(grid_map.resolution), np.asarray(grid_map.origin, np.float64)
     reach = zone.margin - res / 2  # m, how near a zone may come to a square that it blocks
     inset = TOUCH_FRACTION * res

@@ -28,6 +28,7 @@ from hilbert_coverage_ros import graph
 from hilbert_coverage_ros.core.grid import cell_to_point
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.graph import MONITOR, RECORDER, robot_namespace
+from hilbert_coverage_ros.robots.keepout_mask import load_keepout_mask
 from hilbert_coverage_ros.robots.safety import parse_keep_out_zones
 from hilbert_coverage_ros.runtime.params_file import (
     load_ros2_params_yaml, names_node, node_matches, parse_ros2_params, RCL_PARAMETERS,
@@ -69,6 +70,7 @@ class SwarmConfig:
     cell_size_m: Optional[float] = None
     policy: Optional[str] = None
     keep_out_zones: Optional[str] = None  # 'x_min y_min x_max y_max; ...' for every node
+    keepout_mask: Optional[str] = None  # nav2 keepout filter mask YAML for every node
     extra: dict = field(default_factory=dict)  # more overlay sections {node key: {name: value}}
 
     def __post_init__(self) -> None:
@@ -91,6 +93,11 @@ class SwarmConfig:
                 parse_keep_out_zones(self.keep_out_zones, 0.0)
             except ValueError as exc:
                 raise ValueError(f'--keep-out: {exc}') from None
+        if self.keepout_mask is not None:
+            try:
+                load_keepout_mask(self.keepout_mask, 0.0)
+            except ValueError as exc:
+                raise ValueError(f'--keepout-mask: {exc}') from None
 
 
 def overlay_sections(config: SwarmConfig) -> dict:
@@ -116,6 +123,8 @@ def overlay_sections(config: SwarmConfig) -> dict:
     if config.keep_out_zones is not None:
         # One string for the planners, the monitor, the bridges and the simulators.
         shared['keep_out_zones'] = str(config.keep_out_zones)
+    if config.keepout_mask is not None:
+        shared['keep_out_mask'] = str(Path(config.keepout_mask).resolve())
     sections: dict = {}
     if shared:
         sections['/**'] = shared
@@ -127,15 +136,22 @@ def overlay_sections(config: SwarmConfig) -> dict:
     return sections
 
 
-def swarm_map(config: SwarmConfig, sections: dict) -> Any:
-    """Return the GridMap the planners cover (params file, then the command line, zones)."""
-    from hilbert_coverage_ros.nodes.common import map_from_params, MapParams
+def planner_map_params(config: SwarmConfig, sections: dict) -> Any:
+    """Return robot 0's planner's MapParams (params file, then the command line)."""
+    from hilbert_coverage_ros.nodes.common import MapParams
 
     fqn = robot_namespace(0) + '/planner'
     values = load_ros2_params_yaml(config.params_file, fqn) if config.params_file else {}
     values.update(overrides_for(sections, fqn))
     names = {f.name for f in dataclasses.fields(MapParams)}
-    return map_from_params(MapParams(**{k: v for k, v in values.items() if k in names}))
+    return MapParams(**{k: v for k, v in values.items() if k in names})
+
+
+def swarm_map(config: SwarmConfig, sections: dict) -> Any:
+    """Return the GridMap the planners cover (params file, then the command line, zones)."""
+    from hilbert_coverage_ros.nodes.common import map_from_params
+
+    return map_from_params(planner_map_params(config, sections))
 
 
 def start_cells(free_mask: np.ndarray, robots: int) -> np.ndarray:

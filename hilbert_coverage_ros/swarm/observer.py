@@ -30,7 +30,7 @@ from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.swarm.config import SwarmConfig
 
 JSON_KEYS = ('robots', 'coverage_ratio', 'redundancy', 'coverage_time_s', 'sim_time_s',
-             'wall_time_s', 'real_time_factor', 'bag')
+             'wall_time_s', 'real_time_factor', 'bag', 'coverable_cells')
 
 
 @dataclass
@@ -129,6 +129,7 @@ class SwarmResult:
     real_time_factor: float
     bag: Optional[str]
     rows: list  # per robot: {robot, cells_first_visited, path_length_m, time_s}
+    coverable_cells: int = 0  # the monitor's free cells: the map less keep-out areas, pockets
     callback_errors: int = 0
     extra: dict = field(default_factory=dict)  # runtime-specific keys added to the JSON
 
@@ -153,6 +154,7 @@ def swarm_result(config: SwarmConfig, observer: SwarmObserver, sim_time_s: float
         robots=config.robots, covered=observer.covered,
         coverage_ratio=float(swarm.get('coverage_ratio', 0.0)),
         redundancy=float(swarm.get('redundancy', 0.0)),
+        coverable_cells=int(swarm.get('free_cells', 0)),
         coverage_time_s=float(swarm.get('coverage_time_s', 0.0)),
         sim_time_s=round(sim_time_s, 3), wall_time_s=round(wall_s, 3),
         real_time_factor=round(sim_time_s / wall_s, 2) if wall_s > 0 else 0.0,

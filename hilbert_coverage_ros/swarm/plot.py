@@ -12,29 +12,96 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The run's picture: each robot's ground-truth and odometry paths over the final coverage map."""
+"""
+The run's picture: each robot's ground-truth and odometry paths over the final coverage map.
 
+When the map came from a fine floor plan (a map YAML finer than its coverage cells), the plan
+is drawn under the coverage cells, and a keep-out mask over them (`Backdrop`).
+"""
+
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any, Optional
 
+from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.graph import robot_namespace
 from hilbert_coverage_ros.runtime import conversions
 from hilbert_coverage_ros.swarm.observer import SwarmObserver
 import numpy as np
 
 
-def write_plot(observer: SwarmObserver, path: Path) -> None:
+@dataclass(frozen=True)
+class Backdrop:
+    """What a plot draws under the paths besides the coverage map: a floor plan, a mask."""
+
+    floor: Optional[map_files.OccupancyImage] = None  # the fine map
+    mask: Optional[map_files.OccupancyImage] = None  # its keep-out mask (occupied = keep out)
+
+
+def image_extent(image: Any, width: int, height: int) -> tuple:
+    """Return imshow's extent (x0, x1, y0, y1) of a raster with `resolution` and `origin`."""
+    x0, y0 = image.origin
+    return (x0, x0 + width * image.resolution, y0, y0 + height * image.resolution)
+
+
+def draw_backdrop(ax: Any, backdrop: Backdrop) -> None:
+    """Draw the floor plan (free white, occupied black, unknown grey) and the mask (red)."""
+    if backdrop.floor is not None:
+        floor = backdrop.floor
+        shade = np.full(floor.free.shape, 0.75)
+        shade[floor.free], shade[floor.occupied] = 1.0, 0.0
+        ax.imshow(shade, origin='lower', cmap='gray', vmin=0.0, vmax=1.0,
+                  extent=image_extent(floor, floor.free.shape[1], floor.free.shape[0]),
+                  interpolation='nearest')
+    if backdrop.mask is not None:
+        mask = backdrop.mask
+        rgba = np.zeros(mask.occupied.shape + (4,))
+        rgba[mask.occupied] = (0.85, 0.1, 0.1, 0.45)
+        ax.imshow(rgba, origin='lower', interpolation='nearest',
+                  extent=image_extent(mask, mask.occupied.shape[1], mask.occupied.shape[0]))
+
+
+def _draw_coverage(ax: Any, msg: Any, over_floor: bool) -> None:
+    """Draw the coverage map: greys alone, or over a floor plan visited green, left red."""
+    grid = conversions.grid_from_occupancy(msg)
+    h, w = grid.data.shape
+    extent = image_extent(grid, w, h)
+    if not over_floor:
+        ax.imshow(grid.data, origin='lower', extent=extent, cmap='Greys', vmin=0, vmax=100)
+        return
+    rgba = np.zeros((h, w, 4))
+    rgba[grid.data == 50] = (0.1, 0.7, 0.2, 0.25)  # visited
+    rgba[grid.data == 0] = (0.9, 0.5, 0.0, 0.45)  # coverable, never visited
+    ax.imshow(rgba, origin='lower', extent=extent, interpolation='nearest')
+    ax.set_xticks(np.arange(extent[0], extent[1] + 1e-9, grid.resolution), minor=True)
+    ax.set_yticks(np.arange(extent[2], extent[3] + 1e-9, grid.resolution), minor=True)
+    ax.grid(which='minor', color='0.6', linewidth=0.3)
+
+
+def swarm_backdrop(config: Any) -> Backdrop:
+    """Return the backdrop of a run: the planners' map YAML and mask (params file, command line)."""
+    from hilbert_coverage_ros.swarm.config import overlay_sections, planner_map_params
+
+    params = planner_map_params(config, overlay_sections(config))
+    return Backdrop(map_files.load_occupancy(params.map_yaml) if params.map_yaml else None,
+                    map_files.load_occupancy(params.keep_out_mask) if params.keep_out_mask
+                    else None)
+
+
+def write_plot(observer: SwarmObserver, path: Path, backdrop: Backdrop = Backdrop()) -> None:
     """Write a PNG of the robots' ground-truth paths over the final coverage map."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 6))
-    if observer.coverage_map is not None:
-        grid = conversions.grid_from_occupancy(observer.coverage_map)
-        h, w = grid.data.shape
-        extent = (grid.origin[0], grid.origin[0] + w * grid.resolution,
-                  grid.origin[1], grid.origin[1] + h * grid.resolution)
-        ax.imshow(grid.data, origin='lower', extent=extent, cmap='Greys', vmin=0, vmax=100)
+    cells = observer.coverage_map
+    if backdrop.floor is not None and cells is not None and not (
+            backdrop.floor.resolution < float(cells.info.resolution) - 1e-9):
+        backdrop = replace(backdrop, floor=None)  # its pixels are the cells
+    draw_backdrop(ax, backdrop)
+    if cells is not None:
+        _draw_coverage(ax, cells, backdrop.floor is not None)
     for i, (track, odom) in enumerate(zip(observer.tracks, observer.odom_tracks, strict=True)):
         if track.xy:
             xy = np.asarray(track.xy)
@@ -47,8 +114,9 @@ def write_plot(observer: SwarmObserver, path: Path) -> None:
     ax.set_xlabel('x (m)')
     ax.set_ylabel('y (m)')
     ax.set_aspect('equal')
-    ax.set_title('Paths over the coverage map: ground truth (solid), odometry (dotted)',
-                 fontsize=9)
+    ax.set_title('Paths over the ' + ('floor plan and its coverage cells'
+                                      if backdrop.floor is not None else 'coverage map')
+                 + ': ground truth (solid), odometry (dotted)', fontsize=9)
     if len(observer.tracks) <= 16:
         ax.legend(fontsize=7, loc='upper right')
     path.parent.mkdir(parents=True, exist_ok=True)
