@@ -40,7 +40,7 @@ from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
 from hilbert_coverage_ros.planners.actions import BASELINE_PREFIX
 from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
 from hilbert_coverage_ros.swarm.config import (
-    default_params_file, overrides_for, run_sections, SwarmConfig)
+    default_params_file, overrides_for, run_sections, swarm_map, SwarmConfig)
 from hilbert_coverage_ros.swarm.sim_run import run_sim
 import numpy as np
 
@@ -89,6 +89,8 @@ class SpotTrial:
     params_file: Path = field(default_factory=lambda: default_params_file('spot_5x5.yaml'))
     runs: int = 5  # runs per method
     max_sim_time_s: float = 600.0  # s, a run stops here if not covered
+    map_yaml: Optional[str] = None  # a nav2 map instead of the file's (coarsened if finer)
+    keepout_mask: Optional[str] = None  # a nav2 keepout filter mask for every node
 
     def base_seed(self) -> int:
         """Return the simulator seed the file gives robot 0 (run k uses it + k)."""
@@ -98,7 +100,7 @@ class SpotTrial:
         """Return the orchestrator configuration of one run."""
         return SwarmConfig(
             robots=1, params_file=self.params_file, max_sim_time_s=self.max_sim_time_s, bag=bag,
-            policy=policy,
+            policy=policy, map_yaml=self.map_yaml, keepout_mask=self.keepout_mask,
             extra={'/**/kinematic_sim': {'seed': self.base_seed() + run}})
 
     def description(self) -> str:
@@ -114,9 +116,17 @@ class SpotTrial:
         steps = (f', {traj.linear_step_m:g} m rest-to-rest linear steps'
                  if traj.linear_step_m else '')
         seed = self.base_seed()
+        where = (f'{grid.map_width_cells} x {grid.map_height_cells} grid of '
+                 f'{grid.map_cell_size_m:g} m cells (`{self.params_file.name}`)')
+        if self.map_yaml or self.keepout_mask:
+            config = self.config(METHODS['H-PPO'], 0, None)
+            cells = swarm_map(config, run_sections(config))
+            where = (f'`{Path(self.map_yaml).name}`' if self.map_yaml else where) + (
+                f' as {int(cells.free_mask.sum())} coverable {cells.resolution:g} m cells'
+                + (f' outside the keep-out mask `{Path(self.keepout_mask).name}`'
+                   if self.keepout_mask else '') + f' (`{self.params_file.name}`)')
         return (
-            f'{grid.map_width_cells} x {grid.map_height_cells} grid of '
-            f'{grid.map_cell_size_m:g} m cells (`{self.params_file.name}`), one simulated Spot '
+            f'{where}, one simulated Spot '
             f'from ({start["start_x_m"]:g}, {start["start_y_m"]:g}) m, v_max '
             f'{traj.v_max_mps:g} m/s, a_max {traj.a_max_mps2:g} m/s², omega_max '
             f'{traj.omega_max_radps:g} rad/s, corners {traj.corner!r}, {turns}{steps}; '
@@ -231,6 +241,11 @@ def main(argv: Optional[list] = None) -> int:
                         help='s, simulated time limit of a run')
     parser.add_argument('--methods', default=','.join(METHODS),
                         help='comma-separated labels of ' + ', '.join(METHODS))
+    parser.add_argument('--map', dest='map_yaml', default=None, metavar='YAML',
+                        help="nav2 map_server map instead of the params file's (a finer one is "
+                        'coarsened to its map_cell_size_m)')
+    parser.add_argument('--keepout-mask', default=None, metavar='YAML',
+                        help='nav2 keepout filter mask (occupied = keep out) for every node')
     parser.add_argument('--markdown', type=Path, help='also write the table to this file')
     parser.add_argument('--json', type=Path, help='also write the full results to this file')
     args = parser.parse_args(argv)
@@ -248,7 +263,9 @@ def main(argv: Optional[list] = None) -> int:
         if not args.params.is_file():
             raise FileNotFoundError(f'--params {str(args.params)!r} not found')
         trial = SpotTrial(params_file=args.params, runs=args.runs,
-                          max_sim_time_s=args.max_sim_time)
+                          max_sim_time_s=args.max_sim_time, map_yaml=args.map_yaml,
+                          keepout_mask=args.keepout_mask)
+        trial.config(METHODS['H-PPO'], 0, None)  # a bad --map or --keepout-mask: exit 2 now
         summaries = run_trial(trial, {m: METHODS[m] for m in labels}, args.out)
         table = markdown_table(summaries, trial)
         if args.markdown:

@@ -86,10 +86,13 @@ def blocked_cells(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> np.ndarray
     return blocked & np.asarray(grid_map.free_mask, dtype=bool)
 
 
-def _without_pockets(free: np.ndarray, remaining: np.ndarray) -> np.ndarray:
-    """Keep, of each 4-connected component of `free`, the largest piece of it in `remaining`."""
-    components, count = grid.free_components(free)
-    pieces, _ = grid.free_components(remaining)
+def _without_pockets(grid_map: GridMap, remaining: np.ndarray) -> np.ndarray:
+    """Keep, of each component of the map's free cells, the largest piece of it in `remaining`."""
+    free, borders = np.asarray(grid_map.free_mask, dtype=bool), grid_map.borders
+    components, count = grid.free_components(free, borders)
+    pieces, _ = grid.free_components(remaining, grid.Borders(
+        east=borders.east & remaining[:, :-1] & remaining[:, 1:],
+        north=borders.north & remaining[:-1, :] & remaining[1:, :]))
     keep = np.zeros_like(remaining)
     for component in range(1, count + 1):
         labels = pieces[(components == component) & remaining]
@@ -108,9 +111,10 @@ def coverable_map(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> GridMap:
     if not zones:
         return grid_map
     free = np.asarray(grid_map.free_mask, dtype=bool)
-    coverable = _without_pockets(free, free & ~blocked_cells(grid_map, zones))
+    coverable = _without_pockets(grid_map, free & ~blocked_cells(grid_map, zones))
     if not coverable.any():
         raise ValueError(f'keep_out_zones leave no free cell of the '
                          f'{grid_map.width}x{grid_map.height} map to cover')
     return GridMap(free_mask=coverable, reward_mask=grid_map.reward_mask & coverable,
-                   resolution=grid_map.resolution, origin=grid_map.origin)
+                   resolution=grid_map.resolution, origin=grid_map.origin,
+                   open_east=grid_map.open_east, open_north=grid_map.open_north)

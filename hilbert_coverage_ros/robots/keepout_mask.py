@@ -43,6 +43,7 @@ from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.robots.keep_out import TOUCH_FRACTION
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
@@ -114,6 +115,25 @@ class KeepOutMask:
         """Return, per point (N, 2), whether it lies in an occupied pixel (no margin)."""
         pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
         return self._lookup(self.keep_out, np.asarray(self.origin), pts)
+
+    def clearance_m(self, points) -> np.ndarray:
+        """
+        Return, per point (N, 2), a lower bound of its distance to the occupied pixels (m).
+
+        0 inside one; else the distance to the nearest edge pixel's centre less half a pixel
+        diagonal (never more than the true distance). inf for a mask without occupied pixels.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        edge = self.keep_out & ~ndimage.binary_erosion(self.keep_out, border_value=0)
+        rows, cols = np.nonzero(edge)
+        if rows.size == 0:
+            return np.full(pts.shape[0], np.inf)
+        centres = (np.column_stack([cols, rows]) + 0.5) * self.resolution + np.asarray(
+            self.origin)
+        distance, _ = cKDTree(centres).query(pts)
+        out = np.maximum(distance - self.resolution * math.sqrt(0.5), 0.0)
+        out[self.inside(pts)] = 0.0
+        return out
 
     def contains(self, points) -> np.ndarray:
         """Return, per point (N, 2), whether it lies in the mask or within its margin."""

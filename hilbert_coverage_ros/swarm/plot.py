@@ -19,46 +19,16 @@ When the map came from a fine floor plan (a map YAML finer than its coverage cel
 is drawn under the coverage cells, and a keep-out mask over them (`Backdrop`).
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
+from hilbert_coverage_ros.bags.report import Backdrop, draw_backdrop, image_extent
 from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.graph import robot_namespace
 from hilbert_coverage_ros.runtime import conversions
 from hilbert_coverage_ros.swarm.observer import SwarmObserver
 import numpy as np
-
-
-@dataclass(frozen=True)
-class Backdrop:
-    """What a plot draws under the paths besides the coverage map: a floor plan, a mask."""
-
-    floor: Optional[map_files.OccupancyImage] = None  # the fine map
-    mask: Optional[map_files.OccupancyImage] = None  # its keep-out mask (occupied = keep out)
-
-
-def image_extent(image: Any, width: int, height: int) -> tuple:
-    """Return imshow's extent (x0, x1, y0, y1) of a raster with `resolution` and `origin`."""
-    x0, y0 = image.origin
-    return (x0, x0 + width * image.resolution, y0, y0 + height * image.resolution)
-
-
-def draw_backdrop(ax: Any, backdrop: Backdrop) -> None:
-    """Draw the floor plan (free white, occupied black, unknown grey) and the mask (red)."""
-    if backdrop.floor is not None:
-        floor = backdrop.floor
-        shade = np.full(floor.free.shape, 0.75)
-        shade[floor.free], shade[floor.occupied] = 1.0, 0.0
-        ax.imshow(shade, origin='lower', cmap='gray', vmin=0.0, vmax=1.0,
-                  extent=image_extent(floor, floor.free.shape[1], floor.free.shape[0]),
-                  interpolation='nearest')
-    if backdrop.mask is not None:
-        mask = backdrop.mask
-        rgba = np.zeros(mask.occupied.shape + (4,))
-        rgba[mask.occupied] = (0.85, 0.1, 0.1, 0.45)
-        ax.imshow(rgba, origin='lower', interpolation='nearest',
-                  extent=image_extent(mask, mask.occupied.shape[1], mask.occupied.shape[0]))
 
 
 def _draw_coverage(ax: Any, msg: Any, over_floor: bool) -> None:
