@@ -110,7 +110,7 @@ class SpotBridgeParams:
         self.zones()
 
     def zones(self) -> list:
-        """Return the keep-out zones: `keep_out_zones`, then `keep_out_mask` (ValueError if bad)."""
+        """Return the keep-out zones: keep_out_zones, then keep_out_mask (ValueError if bad)."""
         return keepout_mask.keep_out_zones(self.keep_out_zones, self.keep_out_mask,
                                            self.keep_out_margin_m)
 

@@ -21,7 +21,7 @@ is drawn under the coverage cells, and a keep-out mask over them (`Backdrop`).
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 from hilbert_coverage_ros.bags.report import Backdrop, draw_backdrop, image_extent
 from hilbert_coverage_ros.core import map_files
@@ -49,7 +49,7 @@ def _draw_coverage(ax: Any, msg: Any, over_floor: bool) -> None:
 
 
 def swarm_backdrop(config: Any) -> Backdrop:
-    """Return the backdrop of a run: the planners' map YAML and mask (params file, command line)."""
+    """Return the backdrop of a run: the planners' map YAML and mask (file, command line)."""
     from hilbert_coverage_ros.swarm.config import overlay_sections, planner_map_params
 
     params = planner_map_params(config, overlay_sections(config))
@@ -58,13 +58,14 @@ def swarm_backdrop(config: Any) -> Backdrop:
                     else None)
 
 
-def write_plot(observer: SwarmObserver, path: Path, backdrop: Backdrop = Backdrop()) -> None:
-    """Write a PNG of the robots' ground-truth paths over the final coverage map."""
+def write_plot(observer: SwarmObserver, path: Path, backdrop: Optional[Backdrop] = None) -> None:
+    """Write a PNG of the robots' ground-truth paths over the final coverage map (and backdrop)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 6))
+    backdrop = backdrop or Backdrop()
     cells = observer.coverage_map
     if backdrop.floor is not None and cells is not None and not (
             backdrop.floor.resolution < float(cells.info.resolution) - 1e-9):
