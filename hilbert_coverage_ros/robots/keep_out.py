@@ -26,7 +26,8 @@ farther than the margin from every zone, and so does a robot within ``half a cel
 it. A zone that only touches a cell's border blocks it only when the margin is half a cell or
 more. Free cells that blocking cuts off from the rest of their free component (pockets) are
 blocked as well, so that coverage can complete: each component keeps its largest remaining
-piece (the first in row-major order on a tie).
+piece (the first in row-major order on a tie). Components and pieces are connected across the
+map's open borders only (`GridMap.borders`: a wall between two free cells parts them).
 """
 
 from collections.abc import Sequence
@@ -86,13 +87,10 @@ def blocked_cells(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> np.ndarray
     return blocked & np.asarray(grid_map.free_mask, dtype=bool)
 
 
-def _without_pockets(grid_map: GridMap, remaining: np.ndarray) -> np.ndarray:
-    """Keep, of each component of the map's free cells, the largest piece of it in `remaining`."""
-    free, borders = np.asarray(grid_map.free_mask, dtype=bool), grid_map.borders
+def _without_pockets(free: np.ndarray, remaining: np.ndarray, borders: grid.Borders) -> np.ndarray:
+    """Keep, of each component of `free` (across `borders`), its largest piece in `remaining`."""
     components, count = grid.free_components(free, borders)
-    pieces, _ = grid.free_components(remaining, grid.Borders(
-        east=borders.east & remaining[:, :-1] & remaining[:, 1:],
-        north=borders.north & remaining[:-1, :] & remaining[1:, :]))
+    pieces, _ = grid.free_components(remaining, borders)
     keep = np.zeros_like(remaining)
     for component in range(1, count + 1):
         labels = pieces[(components == component) & remaining]
@@ -106,12 +104,14 @@ def coverable_map(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> GridMap:
     """
     Return the map the robots may cover: `grid_map` with zone cells and pockets not free.
 
-    Without zones the map is returned as it is. ValueError when the zones leave no free cell.
+    Pockets are cut off across the map's borders (`GridMap.borders`), which the new map
+    carries. Without zones the map is returned as it is. ValueError when the zones leave no
+    free cell.
     """
     if not zones:
         return grid_map
     free = np.asarray(grid_map.free_mask, dtype=bool)
-    coverable = _without_pockets(grid_map, free & ~blocked_cells(grid_map, zones))
+    coverable = _without_pockets(free, free & ~blocked_cells(grid_map, zones), grid_map.borders)
     if not coverable.any():
         raise ValueError(f'keep_out_zones leave no free cell of the '
                          f'{grid_map.width}x{grid_map.height} map to cover')
