@@ -183,3 +183,20 @@ def test_a_swarm_on_a_fine_plan_covers_every_cell_outside_the_mask_and_never_ent
     assert backdrop.floor.resolution == 0.1 and backdrop.mask.resolution == 0.05
     write_plot(observer, tmp_path / 'paths.png', backdrop)
     assert (tmp_path / 'paths.png').read_bytes()[:4] == b'\x89PNG'
+
+
+def test_keepout_mask_reaches_every_node_of_the_swarm_and_the_spot_trial(tmp_path):
+    from hilbert_coverage_ros.swarm.config import overlay_sections, overrides_for
+    from swarm_fakes import config
+
+    path = write_mask(tmp_path / 'm.yaml', (2.0, 2.0, 4.0, 4.0), 0.1, (0.0, 0.0), (80, 80))
+    args = orchestrator.build_parser().parse_args(
+        ['--params', str(config(tmp_path).params_file), '--no-bag', '--keepout-mask',
+         str(path)])
+    sections = overlay_sections(orchestrator.config_from_args(args))
+    for fqn in ('/robot_3/planner', '/robot_3/spot_bridge', '/robot_3/kinematic_sim',
+                '/coverage_monitor'):
+        assert overrides_for(sections, fqn)['keep_out_mask'] == str(path.resolve())
+    trial = spot_experiment.SpotTrial(map_yaml='plan.yaml', keepout_mask=str(path))
+    run = trial.config('baseline:hilbert_sweep', 1, None)
+    assert (run.map_yaml, run.keepout_mask) == ('plan.yaml', str(path))
