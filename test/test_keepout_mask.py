@@ -200,3 +200,16 @@ def test_keepout_mask_reaches_every_node_of_the_swarm_and_the_spot_trial(tmp_pat
     trial = spot_experiment.SpotTrial(map_yaml='plan.yaml', keepout_mask=str(path))
     run = trial.config('baseline:hilbert_sweep', 1, None)
     assert (run.map_yaml, run.keepout_mask) == ('plan.yaml', str(path))
+
+
+def test_the_spot_trial_runs_on_a_fine_plan_with_its_mask(tmp_path, capsys):
+    from hilbert_coverage_ros.swarm.config import default_params_file
+
+    plan, mask_path = tiny_floor_plan(tmp_path)
+    code = spot_experiment.main(['--params', str(default_params_file()), '--map', str(plan),
+                                 '--keepout-mask', str(mask_path), '--runs', '1', '--methods',
+                                 'Hilbert sweep', '--out', str(tmp_path / 'exp'),
+                                 '--max-sim-time', '400'])
+    out = capsys.readouterr().out
+    assert code == 0 and '| Hilbert sweep | 1/1 |' in out
+    assert '`room.yaml` as 14 coverable 2 m cells outside the keep-out mask' in out
