@@ -19,7 +19,7 @@ from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
 from hilbert_coverage_ros.planners.base import run_baseline
 from hilbert_coverage_ros.planners.boustrophedon import boustrophedon_order
-from hilbert_coverage_ros.planners.order_sweep import assign_segments, segment_starts
+from hilbert_coverage_ros.planners.partition import assign_segments, segment_starts
 from hilbert_coverage_ros.planners.registry import make_baseline
 from hypothesis import given, settings, strategies as st
 import numpy as np

@@ -327,6 +327,22 @@ class CoverageCore:
                 guided.reshape(-1)]
         return obs.reshape(envs, n, -1)
 
+    def robots_lost(self, lost: np.ndarray, env_ids: np.ndarray) -> None:
+        """
+        The monitor reports agents `lost` ((B, N) bool, all so far) in envs `env_ids`.
+
+        They stay where they stopped: routes and components of those envs (`layouts`,
+        `component`) leave their cells out until the next reset, and the curve guide cuts
+        what is left among the others (CurveGuide.resplit).
+        """
+        n, s = self.num_agents, self.cells_per_env
+        for b in np.asarray(env_ids, dtype=np.int64).tolist():
+            fallen = self.pos[b * n + np.flatnonzero(lost[b])] - b * s
+            self.layouts[b] = self.layouts[b].without_cells(fallen)
+            self.component[b * s:(b + 1) * s] = self.layouts[b].component
+        self.guide.resplit(lost, env_ids)
+        self._guide_cache = None
+
     def curve_guided_actions(self) -> np.ndarray:
         """Curve-guided action of every agent, (B, N) int64 (cached until the next step)."""
         if self._guide_cache is None:

@@ -22,18 +22,31 @@ map seeds out of seed + 1000 ... seed + 1000 + K - 1, e.g. below 1000, to keep t
 out). Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end early
 when covered, and the reward is unshaped (every method is scored on the same task reward).
 Metrics come from the final visit grids through `metrics`.
+
+Robots that fail (``failures=K``, `draw_failures`): K agents of each episode stop for good, each
+at a step drawn from the episode's map seed. A failed Spot stays where it fell: its agent keeps
+its cell (the others cannot enter it) and never moves again. The team is not told by a flag but
+as the coverage monitor would tell it: the step after a robot's failure its report is missing
+and the monitor reports it lost (`Baseline.robots_lost`, `CoverageCore.robots_lost` for the
+policies' curve input), and the planners cut what is left among the survivors. The horizon
+stays ceil(2 F / N) of the team at the start (an ideal team that loses K < N robots needs at
+most F / (N - K) steps, within it for K <= N / 2); completed means the survivors covered every
+free cell within it.
 """
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Optional, Union
 
 from hilbert_coverage_ros.core import metrics
-from hilbert_coverage_ros.core.grid import generate_map, GridMap
+from hilbert_coverage_ros.core.grid import generate_map, GridMap, STAY
 from hilbert_coverage_ros.env import CoverageCore, EnvConfig
 from hilbert_coverage_ros.planners.base import Baseline
 import numpy as np
 
 HELD_OUT_SEED_OFFSET = 1000  # map k of an evaluation with seed S uses seed S + 1000 + k
+FAILURE_STREAM = 0xFA11  # the failure draw of map seed M is seeded (M, FAILURE_STREAM)
+LOST_AFTER_STEPS = 1  # a failed robot's missing report: the monitor reports it one step later
 RESULT_KEYS = ('method', 'agents', 'grid', 'episodes', 'coverage_ratio', 'coverage_ratio_std',
                'redundancy', 'redundancy_std', 'coverage_time', 'reward')
 
@@ -59,12 +72,53 @@ def evaluation_maps(grid: int, episodes: int, seed: int, config: Optional[EnvCon
                          seed=int(seed) + HELD_OUT_SEED_OFFSET + k) for k in range(int(episodes))]
 
 
-def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap]) -> dict:
+@dataclass(frozen=True)
+class FailurePlan:
+    """Which agents of each episode fail and at which step: robots, steps (B, K) int64."""
+
+    robots: np.ndarray
+    steps: np.ndarray  # the agent acts at steps 0 .. step - 1, then never moves again
+
+    def down(self, t: np.ndarray, num_agents: int, delay: int = 0) -> np.ndarray:
+        """Return (B, N) bool: agents failed `delay` steps or more before step `t` (B,)."""
+        mask = np.zeros((len(self.robots), int(num_agents)), dtype=bool)
+        rows = np.repeat(np.arange(len(self.robots)), self.robots.shape[1])
+        hit = (np.asarray(t)[:, None] >= self.steps + delay).reshape(-1)
+        mask[rows[hit], self.robots.reshape(-1)[hit]] = True
+        return mask
+
+
+def draw_failures(free_counts: Sequence[int], num_agents: int, failures: int,
+                  map_seeds: Sequence[int]) -> FailurePlan:
+    """
+    Draw `failures` distinct agents per episode and the step each fails at, from its map seed.
+
+    The steps are uniform in 1 .. max(1, F // N) (F free cells): within the time an ideal team
+    needs for the whole map, so a failure strikes while there are cells left to cover.
+    """
+    if isinstance(failures, bool) or int(failures) != failures or not 0 <= failures < num_agents:
+        raise ValueError(f'failures must be an integer in [0, agents - 1] = [0, '
+                         f'{int(num_agents) - 1}], got {failures!r}')
+    robots, steps = [], []
+    for free, seed in zip(free_counts, map_seeds, strict=True):
+        rng = np.random.default_rng((int(seed), FAILURE_STREAM))
+        robots.append(rng.choice(int(num_agents), size=int(failures), replace=False))
+        steps.append(rng.integers(1, max(1, int(free) // int(num_agents)) + 1,
+                                  size=int(failures)))
+    shape = (len(robots), int(failures))
+    return FailurePlan(np.asarray(robots, dtype=np.int64).reshape(shape),
+                       np.asarray(steps, dtype=np.int64).reshape(shape))
+
+
+def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap],
+                 failures: Optional[FailurePlan] = None) -> dict:
     """
     Run one evaluation episode per map, batched; return per-episode arrays.
 
     Keys: coverage_ratio, redundancy, revisits_per_unique_cell, coverage_time (steps),
-    reward (team return), steps (episode length), horizon, completed (bool).
+    reward (team return), steps (episode length), horizon, completed (bool). With `failures`
+    the failed agents stay put from their step on and are reported lost LOST_AFTER_STEPS
+    later (see the module docstring).
     """
     core = CoverageCore(config, num_envs=len(maps), seed=0, maps=maps)
     obs = core.reset()
@@ -72,12 +126,25 @@ def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[G
     if baseline is not None:
         baseline.reset(core)
     b, n = core.num_envs, core.num_agents
+    reported = np.zeros((b, n), dtype=bool)
     while not core.done.all():
+        if failures is not None:
+            lost = failures.down(core.t, n, LOST_AFTER_STEPS) & ~core.done[:, None]
+            news = np.flatnonzero((lost & ~reported).any(axis=1))
+            if news.size:
+                reported |= lost
+                core.robots_lost(reported, news)
+                obs = core.observations()
+                if baseline is not None:
+                    baseline.robots_lost(core, reported, news)
         if baseline is not None:
             actions = baseline.act(core)
         else:
             actions = np.asarray(controller(obs.reshape(b * n, -1))).reshape(b, n)
-        obs, _, _, _, _ = core.step(actions.astype(np.int64))
+        actions = actions.astype(np.int64)
+        if failures is not None:
+            actions[failures.down(core.t, n)] = STAY
+        obs, _, _, _, _ = core.step(actions)
     visits = core.visit_counts()
     free = core.free_masks()
     ratio = np.asarray(metrics.coverage_ratio(visits, free), dtype=np.float64).reshape(b)
@@ -116,11 +183,24 @@ def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int) ->
 
 
 def evaluate(controller: TeamController, method: str, grid: int, agents: int, episodes: int,
-             seed: int, base: Optional[EnvConfig] = None) -> dict:
-    """Evaluate `controller` on the held-out maps of (grid, agents); return the result dict."""
+             seed: int, base: Optional[EnvConfig] = None, failures: int = 0) -> dict:
+    """
+    Evaluate `controller` on the held-out maps of (grid, agents); return the result dict.
+
+    With `failures` K > 0, K robots of each episode fail (`draw_failures`); the result then
+    also holds ``failures`` (K).
+    """
     config = evaluation_config(grid, agents, base)
     maps = evaluation_maps(grid, episodes, seed, config)
-    return summarise(method, grid, agents, run_episodes(controller, config, maps), seed)
+    plan = None
+    if failures:
+        seeds = [int(seed) + HELD_OUT_SEED_OFFSET + k for k in range(len(maps))]
+        plan = draw_failures([int(np.count_nonzero(m.free_mask)) for m in maps], agents,
+                             failures, seeds)
+    result = summarise(method, grid, agents, run_episodes(controller, config, maps, plan), seed)
+    if failures:
+        result['failures'] = int(failures)
+    return result
 
 
 def markdown_table(results: Sequence[dict]) -> str:

@@ -14,12 +14,15 @@
 
 """One map prepared for the batched core (`MapLayout`) and the egocentric window gathered there."""
 
+import copy
+
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import GridMap, STAY
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env.config import CHANNELS
 import numpy as np
-from scipy.sparse.csgraph import breadth_first_order
+from scipy import sparse
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 # Bits of the per-cell state byte the observation is gathered from (one gather per step).
 OBSTACLE_BIT = np.uint8(1)
@@ -80,6 +83,24 @@ class MapLayout:
         here = self.lin_of_node[reached]
         table[here] = self.move_of[self.lin_of_node[pred[reached]] - here + self.row + 1]
         return table
+
+    def without_cells(self, lin: np.ndarray) -> 'MapLayout':
+        """
+        Return a copy whose BFS graph and components leave out padded cells `lin`.
+
+        For planning around robots that fell there (env.episodes failures): the map, its order
+        and the Hilbert index stay; routes, step tables and components avoid those cells.
+        """
+        keep = np.ones(self.graph.shape[0])
+        keep[self.node_of[np.asarray(lin, dtype=np.int64)]] = 0.0
+        mask = sparse.diags(keep)
+        out = copy.copy(self)
+        out.graph = (mask @ self.graph @ mask).tocsr()
+        out.graph.eliminate_zeros()
+        _, labels = connected_components(out.graph, directed=False)
+        out.component = self.component.copy()
+        out.component[self.lin_of_node] = labels + 1
+        return out
 
     def move_action(self, diff: np.ndarray) -> np.ndarray:
         """Return the action moving by padded flat offset `diff` (N, S, E, W); STAY otherwise."""

@@ -58,6 +58,14 @@ class Baseline:
         """Return the actions (B, N) int64 for the current state of `core`."""
         raise NotImplementedError
 
+    def robots_lost(self, core: CoverageCore, lost: np.ndarray, env_ids: np.ndarray) -> None:
+        """
+        Hear from the monitor that the agents `lost` ((B, N) bool, all so far) stopped reporting.
+
+        `env_ids` are the envs with news. The default does nothing: a baseline that works on
+        the shared visited grid alone (frontier, random) takes over lost cells by itself.
+        """
+
     @classmethod
     def robot_actions(cls, grid_map: GridMap, indexer: HilbertIndexer,
                       seed: int = 0) -> ActionSource:

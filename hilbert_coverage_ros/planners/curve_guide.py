@@ -27,6 +27,7 @@ from typing import Optional, TYPE_CHECKING
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, STAY
+from hilbert_coverage_ros.planners.partition import resplit_pointers
 import numpy as np
 
 if TYPE_CHECKING:
@@ -88,6 +89,26 @@ class CurveGuide:
             else:
                 self.pointer[slots] = np.asarray(pointers[j], dtype=np.int64)
             self.table_target[slots] = -1
+
+    def resplit(self, lost: np.ndarray, env_ids: np.ndarray) -> None:
+        """
+        Cut the unvisited rest of each env's order in `env_ids` among its agents not `lost`.
+
+        `lost` is (B, N) bool (every agent lost so far); partition.resplit_pointers moves the
+        survivors' pointers, so their targets (and a policy's curve input) take the lost share.
+        """
+        core = self.core
+        n, s = core.num_agents, core.cells_per_env
+        for b in np.asarray(env_ids, dtype=np.int64).tolist():
+            slots = b * n + np.flatnonzero(~np.asarray(lost[b], dtype=bool))
+            order = self.order[b, :self.order_len[b]]
+            if not slots.size:
+                continue
+            pointers = resplit_pointers(core.layouts[b], order - b * s,
+                                        ~core.is_visited(order), core.pos[slots] - b * s)
+            if pointers is not None:
+                self.pointer[slots] = pointers
+                self.table_target[slots] = -1
 
     def targets(self) -> np.ndarray:
         """Target cell (flat index) of every slot after advancing pointers; -1 where none."""

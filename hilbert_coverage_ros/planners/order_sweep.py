@@ -19,31 +19,8 @@ from typing import Optional
 from hilbert_coverage_ros.env import CoverageCore, MapLayout
 from hilbert_coverage_ros.planners.base import Baseline, Unjam
 from hilbert_coverage_ros.planners.curve_guide import curve_guided_action, CurveGuide
+from hilbert_coverage_ros.planners.partition import assign_segments, segment_starts
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse.csgraph import shortest_path
-
-
-def segment_starts(free_count: int, num_agents: int) -> np.ndarray:
-    """Return the first order position of each of N contiguous, near-equal segments."""
-    return (np.arange(num_agents) * int(free_count)) // int(num_agents)
-
-
-def assign_segments(layout: MapLayout, agent_lin: np.ndarray, start_lin: np.ndarray) -> np.ndarray:
-    """
-    Return, per agent, the segment it sweeps: a minimum-total-BFS-distance assignment.
-
-    `agent_lin` and `start_lin` are padded flat cells of the agents and of the segment starts.
-    Agents that already stand on the segment starts keep them.
-    """
-    nodes = layout.node_of[agent_lin]
-    dist = shortest_path(layout.graph, method='D', unweighted=True, indices=nodes)
-    cost = dist[:, layout.node_of[start_lin]]
-    cost = np.where(np.isfinite(cost), cost, 1e9)
-    rows, cols = linear_sum_assignment(cost)
-    segment = np.empty(len(agent_lin), dtype=np.int64)
-    segment[rows] = cols
-    return segment
 
 
 class OrderSweep(Baseline):
@@ -54,6 +31,7 @@ class OrderSweep(Baseline):
     segment starts. An agent moves toward the next unvisited cell of the order from its
     pointer (directly when adjacent, else by BFS); once its segment is done it carries on along
     the order into the following segments (cyclically), which helps the agents still sweeping.
+    When robots are lost, the unvisited rest of the order is cut again among the survivors.
     """
 
     name = 'order_sweep'
@@ -78,6 +56,10 @@ class OrderSweep(Baseline):
             agents = core.pos[b * n:(b + 1) * n] - b * s
             pointers[b] = starts[assign_segments(layout, agents, order[starts])]
         self.guide.reset(pointers=pointers)
+
+    def robots_lost(self, core: CoverageCore, lost: np.ndarray, env_ids: np.ndarray) -> None:
+        """Cut the rest of the order among the survivors (CurveGuide.resplit)."""
+        self.guide.resplit(lost, env_ids)
 
     def act(self, core: CoverageCore) -> np.ndarray:
         """Follow the order from each agent's pointer."""

@@ -69,6 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--policy-epsilon', type=float, default=0.0,
                         help='policies act eps-greedily with this eps (seeded by --seed; '
                              'method reported as NAME@eps<E>); 0 = greedy')
+    parser.add_argument('--failures', type=int, default=0, metavar='K',
+                        help='K robots of each episode stop for good at a random step, drawn '
+                             'from the map seed; the survivors take over (env.episodes); '
+                             'default %(default)s')
     parser.add_argument('--runs', action='append', default=[], metavar='LABEL=GLOB',
                         help='training log dirs (eval.csv) for the T_conv table, e.g. '
                              "hppo='runs/hppo_s*'; repeatable")
@@ -118,6 +122,9 @@ def run(args: argparse.Namespace) -> dict:
         raise ValueError(f'--episodes must be >= 1, got {args.episodes}')
     if not args.policy and not args.baseline and not args.runs:
         raise ValueError('give --policy, --baseline and/or --runs')
+    if args.failures < 0 or args.failures >= min(args.agents):
+        raise ValueError(f'--failures must be in [0, {min(args.agents) - 1}] (fewer than the '
+                         f'smallest team of --agents), got {args.failures}')
     base = EnvConfig(obstacle_density=args.obstacle_density, reward_zones=args.reward_zones)
     methods = []
     for name in _baseline_names(args.baseline):
@@ -137,7 +144,7 @@ def run(args: argparse.Namespace) -> dict:
             for agents in args.agents:
                 start = time.perf_counter()
                 result = evaluate(make_actor(), method, grid, agents, args.episodes, args.seed,
-                                  base=config)
+                                  base=config, failures=args.failures)
                 result['wall_time_s'] = time.perf_counter() - start
                 results.append(result)
                 print(f'{method:>14} {grid}x{grid} N={agents:<3} coverage '
