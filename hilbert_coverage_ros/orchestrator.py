@@ -40,7 +40,7 @@ from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import (
     check_params_file, default_params_file, MAX_GRID_SIDE, MAX_ROBOTS, MAX_SIM_TIME_S,
     SwarmConfig)
-from hilbert_coverage_ros.swarm.faults import parse_fault
+from hilbert_coverage_ros.swarm.faults import parse_fault, robot_failures
 from hilbert_coverage_ros.swarm.observer import format_summary, SwarmObserver, SwarmResult
 from hilbert_coverage_ros.swarm.plot import write_plot
 from hilbert_coverage_ros.swarm.runtimes import (
@@ -112,6 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="--hosts: cut robot I's link at T s of sim time for D s (repeatable)")
     parser.add_argument('--kill-host', action='append', default=[], metavar='I@T',
                         help="--hosts: kill every process of robot I's host at T s (repeatable)")
+    parser.add_argument('--fail-robot', action='append', default=[], metavar='I@T',
+                        help="robot I's bridge fails for good at T s of sim time: no more "
+                        'setpoints, its odometry and status go silent; the monitor drops it '
+                        'and the others take over its cells (repeatable; sim and ros runtimes)')
     parser.add_argument('-v', '--verbose', action='store_true', help="show nodes' INFO lines")
     return parser
 
@@ -160,7 +164,9 @@ def run(args: argparse.Namespace, stop: StopRequest) -> int:
     if args.hosts and args.runtime != 'ros':
         raise ValueError('--hosts needs --runtime ros')
     faults = tuple(parse_fault('cut', text) for text in args.cut_link) + tuple(
-        parse_fault('kill', text) for text in args.kill_host)
+        parse_fault('kill', text) for text in args.kill_host) + tuple(
+        parse_fault('fail', text) for text in args.fail_robot)
+    robot_failures(faults, config.robots)
     options = RunOptions(clock=ClockSettings(rate=float(args.rate)), verbose=args.verbose,
                          executor=args.executor, hosts=args.hosts, faults=faults)
     end = load_runtime(args.runtime).run(config, options, stop)

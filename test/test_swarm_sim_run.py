@@ -169,3 +169,26 @@ def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
         distances.append(min_pairwise_distance(
             list(ground_truth_tracks(str(tmp_path / name)).values()))[0])
     assert distances[0] < 1.2 <= distances[1], distances
+
+
+def test_a_robot_whose_bridge_fails_stays_put_and_the_others_cover(tmp_path):
+    from hilbert_coverage_ros.bags.analysis import ground_truth_tracks
+    from hilbert_coverage_ros.swarm.faults import parse_fault
+
+    # Three Hilbert-sweep robots on an open 6 x 6 map of 1 m cells; robot 1's bridge fails at
+    # 4 s: the monitor marks it lost 3 s later and robots 0 and 2 re-split what is left.
+    extra = {'/**/coverage_monitor': {'unreachable_after_s': 1.0, 'lost_after_s': 3.0}}
+    cfg = SwarmConfig(robots=3, params_file=swarm_config.default_params_file(),
+                      max_sim_time_s=300.0, bag=tmp_path / 'bag', grid_width=6, grid_height=6,
+                      density=0.0, cell_size_m=1.0, policy='baseline:hilbert_sweep',
+                      extra=extra)
+    result, _ = run_sim(cfg, faults=(parse_fault('fail', '1@4'),))
+    assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
+    assert result.extra['failures'] == [{'t_s': 4.0, 'robot': 'robot_1',
+                                         'event': 'bridge failed'}]
+    rows = {row['robot']: row['cells_first_visited'] for row in result.rows}
+    assert sum(rows.values()) == 36 and rows['robot_1'] < 12  # short of its third
+    tracks = ground_truth_tracks(str(tmp_path / 'bag'))
+    t, _ = tracks['/robot_1']
+    assert t[-1] <= 4.0 + 1e-6  # its simulator stopped with the bridge: no pose after 4 s
+    assert max(tracks['/robot_0'][0][-1], tracks['/robot_2'][0][-1]) > 7.0

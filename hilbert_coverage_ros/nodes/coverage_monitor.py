@@ -115,6 +115,18 @@ def stats_statuses(stats: CoverageStats, robot_names: list, map_name: str,
     return [swarm] + robots
 
 
+def lost_robots(statuses: list, robot_prefix: str) -> set:
+    """Return the indices of the robots that /coverage/stats statuses (as above) report lost."""
+    lost = set()
+    for status in statuses:
+        name = status['hardware_id']
+        index = name[len(robot_prefix):]
+        if status['name'] == f'coverage/{name}' and name.startswith(robot_prefix) \
+                and index.isdigit() and status['values'].get('reachability') == LOST:
+            lost.add(int(index))
+    return lost
+
+
 class CoverageMonitorNode:
     """Subscribes every robot's `odom`; publishes the coverage map and stats on a timer."""
 

@@ -26,6 +26,12 @@ swarm) and their plans from their own `waypoints` (latched, published only when 
 cheap to subscribe to), never plans into a cell another robot occupies or has reserved (its next
 `reserve_moves` cells), shows the others to the policy in its agents channel, and breaks
 deadlocks by robot index after `deadlock_timeout_s` (keep_apart.plan_constraints).
+
+Robots lost (`/coverage/stats` reports them so after their silence, coverage_monitor): a robot
+that failed stays where it stopped, so its last pose stays blocked; a planner whose source
+sweeps an order (a pointer: the Hilbert sweep, the policies' curve input) cuts the unvisited
+rest among the survivors it knows from `/swarm/poses` and sweeps on from its part
+(partition.robot_share); the others work on the shared coverage map anyway.
 """
 
 from dataclasses import dataclass
@@ -35,11 +41,14 @@ from typing import Any, Optional
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
-from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, SWARM_POSES_TOPIC, WAYPOINTS_TOPIC
+from hilbert_coverage_ros.graph import (
+    MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC, WAYPOINTS_TOPIC)
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
     MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
+from hilbert_coverage_ros.nodes.coverage_monitor import lost_robots
 from hilbert_coverage_ros.planners.actions import make_action_source
+from hilbert_coverage_ros.planners.partition import robot_share
 from hilbert_coverage_ros.planners.robot_planner import locate, RobotPlanner
 from hilbert_coverage_ros.robots.keep_apart import (
     clearance_offsets, Constraints, MIN_SEPARATION_M, Neighbour, plan_constraints,
@@ -100,7 +109,7 @@ class PlannerNode:
         self.node = node
         self.params = p = declare_params(node, PlannerParams)
         self.map = map_from_params(p)
-        indexer = HilbertIndexer(self.map.free_mask)
+        self.indexer = indexer = HilbertIndexer(self.map.free_mask)
         self.planner = RobotPlanner(
             self.map.free_mask, make_action_source(p.policy, self.map, indexer, p.policy_seed),
             horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s)
@@ -120,10 +129,13 @@ class PlannerNode:
         self._constraints: tuple = (None, None)  # (inputs, Constraints) of the latest call
         self._inputs_version = 0
         self.clearance = clearance_offsets(p.clearance_m, self.map.resolution)
+        self.lost: set = set()  # robots /coverage/stats reports lost
         if self.member is not None:
             node.create_subscription(msgs.Path, SWARM_POSES_TOPIC,
                                      guarded(node, SWARM_POSES_TOPIC, self.on_swarm_poses),
                                      qos.SENSOR)
+            node.create_subscription(msgs.DiagnosticArray, STATS_TOPIC,
+                                     guarded(node, STATS_TOPIC, self.on_stats), qos.STREAM)
         node.get_logger().info(
             f'policy {p.policy!r} on a {self.map.width}x{self.map.height} map of '
             f'{self.map.resolution} m cells, {len(indexer)} free')
@@ -180,7 +192,8 @@ class PlannerNode:
         if self._constraints[0] == key:
             return self._constraints[1]
         fresh = [(i, x, y) for i, (x, y, stamp) in sorted(self.neighbour_poses.items())
-                 if stamp > 0 and now - stamp <= p.max_pose_age_s * NS_PER_S]
+                 if stamp > 0 and (now - stamp <= p.max_pose_age_s * NS_PER_S
+                                   or i in self.lost)]  # a lost robot stays where it fell
         neighbours = []
         if fresh:
             cells = grid.point_to_cell(np.array([[x, y] for _, x, y in fresh]),
@@ -194,6 +207,39 @@ class PlannerNode:
             offsets=self.clearance)
         self._constraints = (key, constraints)
         return constraints
+
+    def on_stats(self, msg: Any) -> None:
+        """Take over the cells of robots newly reported lost."""
+        lost = lost_robots(conversions.statuses_from_diagnostic_array(msg),
+                           self.member[0].lstrip('/'))
+        if lost - self.lost:
+            self.lost |= lost
+            self._inputs_version += 1
+            self.take_over()
+
+    def take_over(self) -> None:
+        """Re-split the unvisited rest of the source's order among the survivors (robot_share)."""
+        source = self.planner.choose_action
+        own = self.member[1]
+        if self.planner.cell is None or own in self.lost or not hasattr(source, 'pointer'):
+            return
+        poses = {i: (x, y) for i, (x, y, stamp) in self.neighbour_poses.items() if stamp > 0}
+        # Every survivor orders the team by index, so all of them make the same cut.
+        team = sorted({i for i in poses if i not in self.lost} | {own})
+        fallen = sorted(self.lost & set(poses))
+        points = np.array([poses.get(i, (0.0, 0.0)) for i in team + fallen],
+                          dtype=np.float64).reshape(-1, 2)
+        cells = grid.point_to_cell(points, self.map.resolution, self.map.origin)
+        cells[team.index(own)] = self.planner.cell
+        order = getattr(source, 'order_cells', self.indexer.cells)
+        pointer = robot_share(self.map.free_mask, order, self.planner.model.visited,
+                              cells[:len(team)], team.index(own), cells[len(team):],
+                              self.map.borders)
+        if pointer is not None:
+            self.planner.take_over(pointer)
+            self.node.get_logger().warning(
+                f'robots {sorted(self.lost)} lost: {self.planner.model.unvisited} cells left '
+                f'to robots {team}, this one sweeps on from position {pointer}')
 
     def on_coverage(self, msg: Any) -> None:
         """Merge the swarm's coverage map into the grid model."""

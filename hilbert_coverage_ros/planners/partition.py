@@ -17,11 +17,14 @@ A cell order shared among a team: near-equal contiguous segments, assigned by BF
 
 The order sweeps cut the whole order at the start; when robots are lost the same rule cuts
 what is left of it (its unvisited cells) among the survivors (`resplit_pointers`). Layouts are
-duck-typed (`graph`, `node_of`: env.layout.MapLayout), so the env's curve guide can use it.
+duck-typed (`graph`, `node_of`: env.layout.MapLayout), so the env's curve guide can use it;
+`robot_share` is one robot's part of the cut on plain masks (a planner node's take-over).
 """
 
+from types import SimpleNamespace
 from typing import Optional
 
+from hilbert_coverage_ros.core import grid
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse.csgraph import shortest_path
@@ -58,7 +61,8 @@ def resplit_pointers(layout, order: np.ndarray, unvisited: np.ndarray,
     left cells, in order, are cut into one near-equal contiguous segment per agent (segments
     may span cells already visited in between) and assigned as at the start
     (`assign_segments`); each agent's pointer is its segment's first position in `order`.
-    None when nothing is left.
+    None when nothing is left. (Shifting the cuts to shorten the agents' way to their starts
+    measured worse: 64 x 64, 1 of 16 failed, coverage time 314.8 against 291.6 steps.)
     """
     rest = np.flatnonzero(np.asarray(unvisited, dtype=bool))
     if rest.size == 0:
@@ -66,3 +70,30 @@ def resplit_pointers(layout, order: np.ndarray, unvisited: np.ndarray,
     starts = rest[segment_starts(len(rest), len(agent_lin))]
     return starts[assign_segments(layout, np.asarray(agent_lin, dtype=np.int64),
                                   np.asarray(order)[starts])]
+
+
+def robot_share(free_mask: np.ndarray, order_cells: np.ndarray, visited: np.ndarray,
+                robot_cells: np.ndarray, me: int, fallen_cells: Optional[np.ndarray] = None,
+                borders: Optional[grid.Borders] = None) -> Optional[int]:
+    """
+    Return robot `me`'s pointer into `order_cells` ((F, 2) x, y) after the survivors' re-split.
+
+    `robot_cells` ((K, 2) x, y) are the survivors' cells, `me` the row of this robot; routes
+    avoid `fallen_cells` (lost robots stay where they stopped). Every survivor that computes
+    it from the same visited mask and cells gets its own part of the same cut
+    (resplit_pointers). None when nothing is left.
+    """
+    free = np.array(free_mask, dtype=bool)
+    fallen = np.zeros((0, 2), dtype=np.int64) if fallen_cells is None else \
+        np.asarray(fallen_cells, dtype=np.int64).reshape(-1, 2)
+    free[fallen[:, 1], fallen[:, 0]] = False
+    graph, node = grid.grid_graph(free, borders)
+    width = free.shape[1]
+    cells = np.asarray(order_cells, dtype=np.int64)
+    robots = np.asarray(robot_cells, dtype=np.int64).reshape(-1, 2)
+    unvisited = ~np.asarray(visited, dtype=bool)[cells[:, 1], cells[:, 0]]
+    unvisited &= free[cells[:, 1], cells[:, 0]]
+    pointers = resplit_pointers(SimpleNamespace(graph=graph, node_of=node.ravel()),
+                                cells[:, 1] * width + cells[:, 0], unvisited,
+                                robots[:, 1] * width + robots[:, 0])
+    return None if pointers is None else int(pointers[int(me)])

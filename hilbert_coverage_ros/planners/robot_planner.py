@@ -19,6 +19,7 @@ The planner node feeds it odometry cells and the shared coverage map; it gets ba
 cells (rollout.roll_out) and the test for 'the robot left the plan'.
 """
 
+import dataclasses
 from dataclasses import dataclass, field
 import math
 from typing import Optional
@@ -171,6 +172,18 @@ class RobotPlanner:
             self.model.mark(cell)
             self.cell = cell
         self.settled = bool(settled)
+
+    def take_over(self, pointer: int) -> None:
+        """
+        Sweep on from `pointer` in the source's order (partition.robot_share: robots lost).
+
+        The plan in force runs on, but its states carry the new pointer and its period is over,
+        so the next roll-out (once the robot is settled) starts from the pointer.
+        """
+        self.choose_action.pointer = int(pointer)
+        self.plan.states = tuple(dataclasses.replace(state, pointer=int(pointer))
+                                 for state in self.plan.states)
+        self.plan.stamp_s = -np.inf
 
     def observe_coverage(self, visited_mask: np.ndarray) -> None:
         """Merge the shared coverage map's visited cells into the model."""

@@ -19,7 +19,7 @@ The observer of the coverage topics and each robot's odometry, the result, its J
 and the readable table.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 import math
 from typing import Any, Optional
@@ -107,9 +107,11 @@ class SwarmObserver:
         """Keep the latest coverage map."""
         self.coverage_map = msg
 
-    def lagging_robot(self, t_ns: int) -> Optional[str]:
-        """Return the first robot whose latest odometry is stamped before t_ns, or None."""
+    def lagging_robot(self, t_ns: int, robots: Optional[Sequence[int]] = None) -> Optional[str]:
+        """Return the first robot (of `robots`, default all) whose odometry is older than t_ns."""
         for i, track in enumerate(self.odom_tracks):
+            if robots is not None and i not in robots:
+                continue
             if track.last_t * 1e9 < t_ns - 0.5:
                 return robot_namespace(i)[1:]
         return None

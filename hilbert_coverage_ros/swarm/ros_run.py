@@ -34,6 +34,7 @@ from hilbert_coverage_ros.runtime.ros_swarm import (
     ClockSettings, drive_clock, SimClockPublisher, wait_for_graph)
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import run_sections, SwarmConfig, write_overlay
+from hilbert_coverage_ros.swarm.faults import BridgeFailures, Fault, robot_failures
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
 from hilbert_coverage_ros.swarm.runtimes import RunEnd, RunOptions
 
@@ -131,15 +132,19 @@ def missing_from_graph(session: Any, config: SwarmConfig, recorders: dict,
 
 
 def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
-            verbose: bool = False, executor: str = 'single') -> tuple:
+            verbose: bool = False, executor: str = 'single',
+            faults: Sequence[Fault] = ()) -> tuple:
     """
     Run the swarm as one rclpy process per node over DDS on a sim clock; return as run_sim.
 
     stop ends it on a signal; executor is the rclpy executor every node spins
-    (launch.EXECUTORS). Returns (SwarmResult, SwarmObserver, RunOutcome). The JSON gains
-    `runtime`, `exit_code`, `outcome`, `startup_s`, `clock_rate`, `executor`,
-    `orchestrator_cpu_s` and `processes` ({name: {pid, exit, cpu_s}}).
+    (launch.EXECUTORS); robot failures in `faults` (`--fail-robot`) kill the robot's bridge and
+    simulator on time (faults.BridgeFailures). Returns (SwarmResult, SwarmObserver,
+    RunOutcome). The JSON gains `runtime`, `exit_code`, `outcome`, `startup_s`, `clock_rate`,
+    `executor`, `orchestrator_cpu_s` and `processes` ({name: {pid, exit, cpu_s}}), and
+    `failures` with robot failures.
     """
+    failures = robot_failures(faults, config.robots)
     from hilbert_coverage_ros.runtime.ros import RosSession  # imports rclpy
 
     launch.limit_discovery(os.environ)
@@ -161,6 +166,8 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
             env = launch.child_environment()
             env[launch.EXECUTOR_ENV] = executor
             children = launch.start_children(plan, env=env)
+            watched = list(children)
+            failed = BridgeFailures(failures, config.robots, children, watched)
             outcome = wait_for_graph(
                 session, children,
                 missing_from_graph(session, config, {recorder: None} if recorder else {}),
@@ -168,16 +175,19 @@ def run_ros(config: SwarmConfig, settings: ClockSettings, stop: StopRequest,
             startup = time.monotonic() - started
             if outcome is None:
                 clocked = time.monotonic()
-                outcome = drive_clock(session, children, clock, observer.lagging_robot,
+                outcome = drive_clock(session, watched, clock,
+                                      lambda t: observer.lagging_robot(t, failed.alive),
                                       lambda: observer.covered, config.max_sim_time_s,
-                                      settings, stop)
+                                      settings, stop, on_step=failed.on_step)
                 outcome.wall_s = time.monotonic() - clocked
             outcome.startup_s = startup
         finally:
             launch.stop_in_waves(children, graph.STOP_WAVES)
             session.close()
-    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s,
-                          extra=ros_extra(outcome, settings, executor, cpu_start, children))
+    extra = ros_extra(outcome, settings, executor, cpu_start, children)
+    if failures:
+        extra['failures'] = failed.events
+    result = swarm_result(config, observer, clock.now_ns * 1e-9, outcome.wall_s, extra=extra)
     return result, observer, outcome
 
 
@@ -199,13 +209,16 @@ def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
     if not msgs.rclpy_available():
         raise ValueError('--runtime ros needs rclpy: install requirements-ros.txt '
                          '(or source a ROS 2 Jazzy installation)')
-    if options.faults and not options.hosts:
+    host_faults = any(fault.kind != 'fail' for fault in options.faults)
+    if host_faults and not options.hosts:
         raise ValueError('--cut-link and --kill-host need --hosts')
+    if options.hosts and len(robot_failures(options.faults, config.robots)):
+        raise ValueError('--fail-robot runs without --hosts (across hosts: --kill-host)')
     if options.hosts:
         from hilbert_coverage_ros.swarm import hosts
         result, observer, outcome = hosts.run_hosts(config, options, stop)
     else:
         result, observer, outcome = run_ros(config, options.clock, stop, options.verbose,
-                                            options.executor)
+                                            options.executor, options.faults)
     return RunEnd(result, observer, outcome.code,
                   f'swarm (ros): {outcome.message}' if outcome.code else None)

@@ -18,7 +18,7 @@ The embedded runtime (`--runtime sim`): every node of the graph on SimNodes in o
 It runs on a simulated clock faster than real time and records every topic to an MCAP bag.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 import os
 import time
 from typing import Any, Optional
@@ -31,6 +31,8 @@ from hilbert_coverage_ros.runtime.sim_bag import SimBagRecorder
 from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import overrides_for, run_sections, SwarmConfig
+from hilbert_coverage_ros.swarm.faults import (
+    Fault, FAILED_EXECUTABLES, failure_event, robot_failures)
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
 from hilbert_coverage_ros.swarm.runtimes import RunEnd, RunOptions
 
@@ -79,15 +81,26 @@ def build_sim_swarm(config: SwarmConfig, executor: SimExecutor,
     return built
 
 
+def fail_robot(executor: SimExecutor, robot: int) -> None:
+    """Stop robot `robot`'s bridge and simulator nodes for good, as their process dying would."""
+    names = {fully_qualified_name(robot_namespace(robot), executable)
+             for executable in FAILED_EXECUTABLES}
+    for node in list(executor.nodes):
+        if node.get_fully_qualified_name() in names:
+            executor.remove_node(node)
+
+
 def run_sim(config: SwarmConfig,
             node_class: Optional[Callable[[str], Callable[[Any], Any]]] = None,
-            stop: Optional[StopRequest] = None) -> tuple:
+            stop: Optional[StopRequest] = None, faults: Sequence[Fault] = ()) -> tuple:
     """
     Run the swarm on the embedded runtime until covered, max_sim_time_s or a stop signal.
 
-    The bag is finished on every way out (a signal in `stop`, an exception). Returns
-    (SwarmResult, SwarmObserver).
+    `faults` may hold robot failures (`--fail-robot`, swarm.faults), made when the sim clock
+    reaches them; the JSON then gains `failures`. The bag is finished on every way out (a
+    signal in `stop`, an exception). Returns (SwarmResult, SwarmObserver).
     """
+    failures = robot_failures(faults, config.robots)
     wall_start = time.perf_counter()
     executor = SimExecutor()
     observer = SwarmObserver(SimNode('swarm_observer', '/', executor), config.robots)
@@ -97,20 +110,31 @@ def run_sim(config: SwarmConfig,
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = SimBagRecorder(executor, config.bag) if config.bag is not None else None
     stopped = (lambda: False) if stop is None else (lambda: stop.signal is not None)
+    done = (lambda: observer.covered or stopped())
+    events = []
     try:
-        executor.spin_until(lambda: observer.covered or stopped(), config.max_sim_time_s)
+        for fault in failures:
+            if fault.at_s >= config.max_sim_time_s or executor.spin_until(
+                    done, max(0.0, fault.at_s - executor.now_s)):
+                break
+            fail_robot(executor, fault.robot)
+            events.append(failure_event(fault))
+        executor.spin_until(done, max(0.0, config.max_sim_time_s - executor.now_s))
     finally:
         if recorder is not None:
             recorder.close()
     wall = time.perf_counter() - wall_start
     result = swarm_result(config, observer, executor.now_s, wall,
-                          callback_errors=len(executor.callback_errors))
+                          callback_errors=len(executor.callback_errors),
+                          **({'extra': {'failures': events}} if failures else {}))
     return result, observer
 
 
 def run(config: SwarmConfig, options: RunOptions, stop: StopRequest) -> RunEnd:
     """Run the swarm embedded; exit 0 covered, 1 time limit, 128 + the signal when stopped."""
-    result, observer = run_sim(config, stop=stop)
+    if any(fault.kind != 'fail' for fault in options.faults):
+        raise ValueError('--cut-link and --kill-host need --runtime ros --hosts')
+    result, observer = run_sim(config, stop=stop, faults=options.faults)
     if stop.signal is not None:
         return RunEnd(result, observer, stop.exit_code,
                       f'swarm: stopped by {stop.name} at {result.sim_time_s:.1f} s of sim time'
