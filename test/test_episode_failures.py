@@ -126,3 +126,21 @@ def test_cli_failures_keep_the_keys(tmp_path, capsys):
     assert cli.main(['--baseline', 'random', '--agents', '2,4', '--failures', '2']) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and '--failures' in err
+
+
+def test_the_curve_guide_goes_round_a_lost_robot():
+    from hilbert_coverage_ros.core.grid import GridMap
+    from hilbert_coverage_ros.env.layout import VISITED_BIT
+
+    config = evaluation.evaluation_config(3, 2)
+    open_map = GridMap(np.ones((3, 3), dtype=bool), np.zeros((3, 3), dtype=bool))
+    core = CoverageCore(config, num_envs=1, maps=[open_map])
+    core.reset(starts=np.array([[[0, 1], [1, 1]]]))  # agent 1 stands between 0 and (2, 1)
+    layout = core.layouts[0]
+    others = layout.cell_lin(np.array([[x, y] for x in range(3) for y in range(3)
+                                       if (x, y) != (2, 1)]))
+    core.state[others] |= VISITED_BIT  # only (2, 1) is left
+    core.guide.reset()
+    assert core.curve_guided_actions()[0, 0] == 2  # east, through agent 1
+    core.robots_lost(np.array([[False, True]]), np.array([0]))
+    assert core.curve_guided_actions()[0, 0] in (0, 1)  # north or south, round the fallen robot

@@ -329,7 +329,7 @@ class CoverageCore:
 
     def robots_lost(self, lost: np.ndarray, env_ids: np.ndarray) -> None:
         """
-        The monitor reports agents `lost` ((B, N) bool, all so far) in envs `env_ids`.
+        Hear from the monitor of agents `lost` ((B, N) bool, all so far) in envs `env_ids`.
 
         They stay where they stopped: routes and components of those envs (`layouts`,
         `component`) leave their cells out until the next reset, and the curve guide cuts

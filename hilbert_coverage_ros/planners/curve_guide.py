@@ -148,18 +148,24 @@ class CurveGuide:
         return found
 
     def _two_step(self, pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """First move of a two-move path pos -> target through a free cell; STAY if none."""
+        """
+        First move of a two-move path pos -> target through a free cell; STAY if none.
+
+        The middle cell must lie in the agent's component too: a robot lost there is not one
+        (CoverageCore.robots_lost).
+        """
         row = self.core.row
         dy, dx = np.divmod(target, row)
         py, px = np.divmod(pos, row)
         dy, dx = dy - py, dx - px
         act = np.full(len(pos), STAY, dtype=np.int64)
         near = (np.abs(dx) + np.abs(dy)) == 2
-        obstacle = self.core.obstacle
+        obstacle, component = self.core.obstacle, self.core.component
         for step_x, step_y in ((np.sign(dx), 0 * dy), (0 * dx, np.sign(dy))):
             flat = step_y * row + step_x
             ok = near & (flat != 0) & (act == STAY)
-            ok &= obstacle[np.where(ok, pos + flat, pos)] == 0
+            middle = np.where(ok, pos + flat, pos)
+            ok &= (obstacle[middle] == 0) & (component[middle] == component[pos])
             act[ok] = self._move_action(flat[ok])
         return act
 

@@ -13,8 +13,7 @@
 # limitations under the License.
 
 """
-Faults of a run on the sim clock: links cut and restored and hosts killed (across hosts), robots
-whose bridge fails (every runtime).
+Faults of a run on the sim clock: links cut, hosts killed (across hosts), bridges failed.
 
 `--fail-robot I@T`: at T s of sim time robot I's bridge stops for good, as a bridge process
 dying would: no more setpoints, and its status and odometry go silent. In simulation the

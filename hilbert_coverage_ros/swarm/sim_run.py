@@ -32,7 +32,7 @@ from hilbert_coverage_ros.runtime.sim_executor import SimExecutor
 from hilbert_coverage_ros.runtime.stop import StopRequest
 from hilbert_coverage_ros.swarm.config import overrides_for, run_sections, SwarmConfig
 from hilbert_coverage_ros.swarm.faults import (
-    Fault, FAILED_EXECUTABLES, failure_event, robot_failures)
+    FAILED_EXECUTABLES, failure_event, Fault, robot_failures)
 from hilbert_coverage_ros.swarm.observer import swarm_result, SwarmObserver
 from hilbert_coverage_ros.swarm.runtimes import RunEnd, RunOptions
 
@@ -110,7 +110,10 @@ def run_sim(config: SwarmConfig,
         config.bag.parent.mkdir(parents=True, exist_ok=True)
     recorder = SimBagRecorder(executor, config.bag) if config.bag is not None else None
     stopped = (lambda: False) if stop is None else (lambda: stop.signal is not None)
-    done = (lambda: observer.covered or stopped())
+
+    def done() -> bool:
+        return observer.covered or stopped()
+
     events = []
     try:
         for fault in failures:
