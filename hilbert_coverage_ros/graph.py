@@ -102,7 +102,8 @@ class TopicSpec(NamedTuple):
 TOPICS = {
     MAP_TOPIC: TopicSpec('nav_msgs/msg/OccupancyGrid', 'LATCHED', 'LATCHED', MONITOR,
                          optional_readers=('planner',)),  # use_shared_coverage
-    STATS_TOPIC: TopicSpec('diagnostic_msgs/msg/DiagnosticArray', 'STREAM', 'STREAM', MONITOR),
+    STATS_TOPIC: TopicSpec('diagnostic_msgs/msg/DiagnosticArray', 'STREAM', 'STREAM', MONITOR,
+                           optional_readers=('planner',)),  # keep apart: robots lost
     SWARM_POSES_TOPIC: TopicSpec('nav_msgs/msg/Path', 'STREAM', 'SENSOR', MONITOR,
                                  optional_readers=('spot_bridge', 'planner')),  # keep apart
     ODOM_TOPIC: TopicSpec('nav_msgs/msg/Odometry', 'STREAM', 'SENSOR', 'kinematic_sim',
