@@ -14,6 +14,8 @@
 
 """Tests for swarm.sim_run: the embedded run, its observer, result, summary, plot and bag."""
 
+import logging
+
 from hilbert_coverage_ros.robots import safety
 from hilbert_coverage_ros.runtime import conversions, msgs
 from hilbert_coverage_ros.runtime.params_file import load_ros2_params_yaml
@@ -171,7 +173,7 @@ def test_two_robots_that_must_cross_keep_apart_and_cover(tmp_path):
     assert distances[0] < 1.2 <= distances[1], distances
 
 
-def test_a_robot_whose_bridge_fails_stays_put_and_the_others_cover(tmp_path):
+def test_a_robot_whose_bridge_fails_stays_put_and_the_others_cover(tmp_path, caplog):
     from hilbert_coverage_ros.bags.analysis import ground_truth_tracks
     from hilbert_coverage_ros.swarm.faults import parse_fault
 
@@ -182,7 +184,8 @@ def test_a_robot_whose_bridge_fails_stays_put_and_the_others_cover(tmp_path):
                       max_sim_time_s=300.0, bag=tmp_path / 'bag', grid_width=6, grid_height=6,
                       density=0.0, cell_size_m=1.0, policy='baseline:hilbert_sweep',
                       extra=extra)
-    result, _ = run_sim(cfg, faults=(parse_fault('fail', '1@4'),))
+    with caplog.at_level(logging.WARNING):
+        result, _ = run_sim(cfg, faults=(parse_fault('fail', '1@4'),))
     assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
     assert result.extra['failures'] == [{'t_s': 4.0, 'robot': 'robot_1',
                                          'event': 'bridge failed'}]
@@ -192,3 +195,10 @@ def test_a_robot_whose_bridge_fails_stays_put_and_the_others_cover(tmp_path):
     t, _ = tracks['/robot_1']
     assert t[-1] <= 4.0 + 1e-6  # its simulator stopped with the bridge: no pose after 4 s
     assert max(tracks['/robot_0'][0][-1], tracks['/robot_2'][0][-1]) > 7.0
+    # Both survivors re-cut what was left between the two of them, each its own part.
+    takeovers = [record.getMessage() for record in caplog.records
+                 if 'lost: ' in record.getMessage()]
+    assert sorted(m.split('] [')[1].split(']')[0] for m in takeovers) == [
+        'robot_0.planner', 'robot_2.planner'], takeovers
+    assert all('left to robots [0, 2]' in m for m in takeovers)
+    assert len({m.rsplit(' ', 1)[-1] for m in takeovers}) == 2  # two different parts
