@@ -28,6 +28,7 @@ from typing import Optional, TYPE_CHECKING
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, STAY
+from hilbert_coverage_ros.planners.partition import resplit_pointers
 import numpy as np
 
 if TYPE_CHECKING:
@@ -90,6 +91,26 @@ class CurveGuide:
                 self.pointer[slots] = np.asarray(pointers[j], dtype=np.int64)
             self.table_target[slots] = -1
 
+    def resplit(self, lost: np.ndarray, env_ids: np.ndarray) -> None:
+        """
+        Cut the unvisited rest of each env's order in `env_ids` among its agents not `lost`.
+
+        `lost` is (B, N) bool (every agent lost so far); partition.resplit_pointers moves the
+        survivors' pointers, so their targets (and a policy's curve input) take the lost share.
+        """
+        core = self.core
+        n, s = core.num_agents, core.cells_per_env
+        for b in np.asarray(env_ids, dtype=np.int64).tolist():
+            slots = b * n + np.flatnonzero(~np.asarray(lost[b], dtype=bool))
+            order = self.order[b, :self.order_len[b]]
+            if not slots.size:
+                continue
+            pointers = resplit_pointers(core.layouts[b], order - b * s,
+                                        ~core.is_visited(order), core.pos[slots] - b * s)
+            if pointers is not None:
+                self.pointer[slots] = pointers
+                self.table_target[slots] = -1
+
     def targets(self) -> np.ndarray:
         """Target cell (flat index) of every slot after advancing pointers; -1 where none."""
         core = self.core
@@ -128,19 +149,26 @@ class CurveGuide:
         return found
 
     def _two_step(self, pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """First move of a two-move path pos -> target across open borders; STAY if none."""
+        """
+        First move of a two-move path pos -> target across open borders; STAY if none.
+
+        The middle cell must lie in the agent's component too: a robot lost there is not one
+        (CoverageCore.robots_lost).
+        """
         row, can_move = self.core.row, self.core.can_move
         dy, dx = np.divmod(target, row)
         py, px = np.divmod(pos, row)
         dy, dx = dy - py, dx - px
         act = np.full(len(pos), STAY, dtype=np.int64)
         near = (np.abs(dx) + np.abs(dy)) == 2
+        component = self.core.component
         for step_x, step_y in ((np.sign(dx), 0 * dy), (0 * dx, np.sign(dy))):
             flat = step_y * row + step_x
             ok = near & (flat != 0) & (act == STAY)
             first = self._move_action(flat)
             middle = np.where(ok, pos + flat, pos)
             ok &= can_move(pos, first) & can_move(middle, self._move_action(target - middle))
+            ok &= component[middle] == component[pos]
             act[ok] = first[ok]
         return act
 
