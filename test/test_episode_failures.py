@@ -70,7 +70,7 @@ def test_failed_agent_never_moves_and_the_survivors_finish():
     plan = evaluation.draw_failures([int(m.free_mask.sum()) for m in maps], 4, 1,
                                     [1000, 1001, 1002])
     sweep = RecordingSweep()
-    episodes = evaluation.run_episodes(sweep, config, maps, plan)
+    episodes = evaluation.run_episodes(sweep, config, maps, failures=plan)
     assert episodes['completed'].all()  # 3 of 4 cover every free cell within the horizon
     trace = np.asarray(sweep.trace)  # (steps, B, N, 2)
     checked = 0

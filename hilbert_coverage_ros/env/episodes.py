@@ -126,7 +126,7 @@ def draw_failures(free_counts: Sequence[int], num_agents: int, failures: int,
                        np.asarray(steps, dtype=np.int64).reshape(shape))
 
 
-def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap],
+def run_episodes(controller: TeamController, config: EnvConfig, maps: Sequence[GridMap], *,
                  starts: Optional[np.ndarray] = None,
                  failures: Optional[FailurePlan] = None) -> dict:
     """
@@ -243,7 +243,7 @@ def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, 
         plan = draw_failures([int(np.count_nonzero(grid_map.free_mask))] * len(maps), agents,
                              failures, seeds)
     result = summarise(method, max(height, width), agents,
-                       run_episodes(controller, config, maps, starts, plan), seed)
+                       run_episodes(controller, config, maps, starts=starts, failures=plan), seed)
     result['start_seeds'] = result.pop('map_seeds')
     result['map_shape'] = [int(height), int(width)]
     if failures:
