@@ -24,7 +24,7 @@ from hilbert_coverage_ros.bags.analysis import analyse
 from hilbert_coverage_ros.bags.reader import one_line
 from hilbert_coverage_ros.bags.report import format_table, write_plots
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.core import map_files
+from hilbert_coverage_ros.core import map_files, visits
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,6 +39,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--map', metavar='FILE',
                         help='nav2 map_server YAML map (default: /coverage/map in the bag)')
     parser.add_argument('--plot', metavar='DIR', help='write PNG figures to DIR')
+    parser.add_argument('--entry-margin', type=float, default=visits.DEFAULT_ENTRY_MARGIN_M,
+                        metavar='M', help='m, a visit to a new cell counts once the robot is '
+                        "this far inside it, as the coverage monitor's entry_margin_m; 0: "
+                        'every change of cell (default: %(default)s)')
     return parser
 
 
@@ -48,7 +52,7 @@ def main(argv: Optional[list] = None) -> int:
     try:
         world = map_files.load_map(args.map) if args.map else None
         result = analyse(args.bag, world=world, keep_traces=bool(args.plot),
-                         map_source=args.map)
+                         map_source=args.map, entry_margin_m=args.entry_margin)
         if args.plot:
             write_plots(result, args.plot)
     except (ValueError, OSError) as err:

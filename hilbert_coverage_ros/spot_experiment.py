@@ -19,6 +19,8 @@ One simulated Spot covers the scenario of a parameters file (params/spot_5x5.yam
 5 x 5 grid of 2 m cells, 30-degree heading steps, odometry noise and drift on) from a fixed start,
 five runs per method (run k: the file's simulator seed + k); each run's bag is scored by
 ``fidelity`` and the table gives mean +- std of coverage time, redundancy and path fidelity.
+``--linear-steps`` / ``--turn-steps`` run the paper's sensitivity study instead: the trial at
+every pair of linear step (m) and turn step (degrees), one table row per setting and method.
 """
 
 import dataclasses
@@ -33,8 +35,10 @@ from typing import Any, Optional
 
 from hilbert_coverage_ros.bags.analysis import analyse
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.graph import robot_namespace
+from hilbert_coverage_ros.core.visits import DEFAULT_ENTRY_MARGIN_M
+from hilbert_coverage_ros.graph import MONITOR, robot_namespace
 from hilbert_coverage_ros.nodes.common import MapParams
+from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorParams
 from hilbert_coverage_ros.nodes.kinematic_sim import KinematicSimParams
 from hilbert_coverage_ros.nodes.trajectory import TrajectoryParams
 from hilbert_coverage_ros.planners.actions import BASELINE_PREFIX
@@ -59,9 +63,9 @@ METRICS = ('coverage_time_s', 'redundancy', 'revisits_per_cell', 'mean_lateral_d
 ROBOT = robot_namespace(0)
 
 
-def node_settings(params_file: Path, node: str, params_class: Any) -> Any:
-    """Return the parameters dataclass a node of robot 0 gets from the file (defaults else)."""
-    values = load_ros2_params_yaml(params_file, f'{ROBOT}/{node}')
+def node_settings(params_file: Path, node: str, params_class: Any, namespace: str = ROBOT) -> Any:
+    """Return the parameters dataclass a node (of robot 0) gets from the file (defaults else)."""
+    values = load_ros2_params_yaml(params_file, f'{namespace}/{node}')
     names = {f.name for f in dataclasses.fields(params_class)}
     return params_class(**{k: v for k, v in values.items() if k in names})
 
@@ -83,12 +87,31 @@ class SpotTrial:
 
     Every node setting (map, limits, heading steps, odometry noise and drift) is the file's; a
     run sets only the planner's policy and the simulator's seed (run k: the file's seed + k),
-    and the orchestrator places the one robot on the first cell of the Hilbert order.
+    and the orchestrator places the one robot on the first cell of the Hilbert order. The
+    trajectory's linear and turn steps (the paper's Δs and Δθ) may be set instead of the file's.
     """
 
     params_file: Path = field(default_factory=lambda: default_params_file('spot_5x5.yaml'))
     runs: int = 5  # runs per method
     max_sim_time_s: float = 600.0  # s, a run stops here if not covered
+    linear_step_m: Optional[float] = None  # trajectory linear_step_m; None: the file's
+    heading_step_deg: Optional[float] = None  # trajectory heading_step_deg; None: the file's
+
+    def step_overrides(self) -> dict:
+        """Return the trajectory parameters this trial sets instead of the file's."""
+        return {name: float(value) for name, value in (
+            ('linear_step_m', self.linear_step_m), ('heading_step_deg', self.heading_step_deg))
+            if value is not None}
+
+    def trajectory(self) -> TrajectoryParams:
+        """Return robot 0's trajectory parameters (ValueError naming a bad step)."""
+        values = dataclasses.asdict(node_settings(self.params_file, 'trajectory',
+                                                  TrajectoryParams))
+        return TrajectoryParams(**{**values, **self.step_overrides()})
+
+    def entry_margin_m(self) -> float:
+        """Return the coverage monitor's entry margin in the file: the bags count visits so."""
+        return node_settings(self.params_file, MONITOR, CoverageMonitorParams, '').entry_margin_m
 
     def base_seed(self) -> int:
         """Return the simulator seed the file gives robot 0 (run k uses it + k)."""
@@ -96,15 +119,17 @@ class SpotTrial:
 
     def config(self, policy: str, run: int, bag: Optional[Path]) -> SwarmConfig:
         """Return the orchestrator configuration of one run."""
+        extra = {'/**/kinematic_sim': {'seed': self.base_seed() + run}}
+        if self.step_overrides():
+            extra['/**/trajectory'] = self.step_overrides()
         return SwarmConfig(
             robots=1, params_file=self.params_file, max_sim_time_s=self.max_sim_time_s, bag=bag,
-            policy=policy,
-            extra={'/**/kinematic_sim': {'seed': self.base_seed() + run}})
+            policy=policy, extra=extra)
 
     def description(self) -> str:
         """Describe the scenario as the runs see it (the file's values, the actual start)."""
         grid = node_settings(self.params_file, 'planner', MapParams)
-        traj = node_settings(self.params_file, 'trajectory', TrajectoryParams)
+        traj = self.trajectory()
         sim = node_settings(self.params_file, 'kinematic_sim', KinematicSimParams)
         start = overrides_for(
             run_sections(self.config(METHODS['H-PPO'], 0, None)),
@@ -123,12 +148,13 @@ class SpotTrial:
             f'odometry noise {sim.odom_position_noise_m:g} m / {sim.odom_heading_noise_rad:g} '
             f'rad, scale drift {sim.odom_scale_drift:g}/sqrt(s), heading drift '
             f'{sim.odom_heading_drift:g} rad/s/sqrt(s); {self.runs} runs per method (simulator '
-            f'seeds {seed}..{seed + self.runs - 1}), at most {self.max_sim_time_s:g} s each.')
+            f'seeds {seed}..{seed + self.runs - 1}), at most {self.max_sim_time_s:g} s each; '
+            f'a visit counts once the robot is {self.entry_margin_m():g} m inside the new cell.')
 
 
-def score_run(bag: Path) -> dict:
+def score_run(bag: Path, entry_margin_m: float = DEFAULT_ENTRY_MARGIN_M) -> dict:
     """Score one run's bag: the swarm's coverage figures and robot_0's path fidelity."""
-    result = analyse(str(bag))
+    result = analyse(str(bag), entry_margin_m=entry_margin_m)
     robot = result.robots['robot_0']
     swarm = result.swarm
     return {
@@ -202,7 +228,7 @@ def run_trial(trial: SpotTrial, methods: dict, out_dir: Path) -> dict:
             for run in range(trial.runs):
                 bag = out_dir / policy.replace(':', '_') / f'run_{run}'
                 result, _ = run_sim(trial.config(policy, run, bag))
-                row = score_run(bag)
+                row = score_run(bag, trial.entry_margin_m())
                 row.update({'run': run, 'wall_time_s': result.wall_time_s,
                             'sim_time_s': result.sim_time_s, 'bag': str(bag)})
                 runs.append(row)
@@ -215,6 +241,69 @@ def run_trial(trial: SpotTrial, methods: dict, out_dir: Path) -> dict:
         summaries[label] = {'policy': policy, 'policy_sha256': digest, **summarise(runs),
                             'per_run': runs}
     return summaries
+
+
+def step_grid(trial: SpotTrial, linear_steps: Optional[list],
+              turn_steps: Optional[list]) -> dict:
+    """
+    Return {setting label: trial} for every (linear step m, turn step deg) pair, in order.
+
+    A list left None keeps the file's value; 0 is a continuous motion, as in the file.
+    """
+    grid: dict = {}
+    for step in linear_steps or [None]:
+        for turn in turn_steps or [None]:
+            setting = dataclasses.replace(trial, linear_step_m=step, heading_step_deg=turn)
+            traj = setting.trajectory()  # refuses a bad step before any run
+            grid[f'step {traj.linear_step_m:g} m, turn {traj.heading_step_deg:g} deg'] = setting
+    return grid
+
+
+def setting_dir(label: str) -> str:
+    """Return the bag folder name of a step_grid setting label."""
+    return label.replace(' ', '').replace(',', '_')
+
+
+def sweep_table(results: dict, trials: dict) -> str:
+    """Format a step_grid sweep as one Markdown table (mean ± std over the runs)."""
+    lines = [
+        '| Δs (m) | Δθ (deg) | method | runs covered | coverage time (s) | revisits per cell | '
+        'redundancy | path fidelity, odom (m) | path fidelity, ground truth (m) |',
+        '|---|---|---|---|---|---|---|---|---|',
+    ]
+    for label, summaries in results.items():
+        traj = trials[label].trajectory()
+        for method, s in summaries.items():
+            head = f'| {traj.linear_step_m:g} | {traj.heading_step_deg:g} | {method} |'
+            if 'error' in s:
+                lines.append(f'{head} not run: {s["error"]} | | | | | |')
+                continue
+            lines.append(
+                f'{head} {s["covered_runs"]}/{s["runs"]} | {_cell(s, "coverage_time_s", 1)} | '
+                f'{_cell(s, "revisits_per_cell", 3)} | {_cell(s, "redundancy", 3)} | '
+                f'{_cell(s, "mean_lateral_deviation_m", 4)} | '
+                f'{_cell(s, "ground_truth_mean_lateral_deviation_m", 4)} |')
+    return '\n'.join(lines)
+
+
+def _steps(text: Optional[str], flag: str) -> Optional[list]:
+    """Parse a comma-separated list of step sizes (>= 0); ValueError naming the flag."""
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        raise ValueError(f'{flag}: expected comma-separated numbers, got {text!r}') from None
+    if not values or not all(math.isfinite(v) and v >= 0 for v in values):
+        raise ValueError(f'{flag}: expected numbers >= 0, got {text!r}')
+    return values
+
+
+def _without_runs(value: Any) -> Any:
+    """Return results (of one trial or, nested, of a sweep) without their per-run rows."""
+    if isinstance(value, dict):
+        return {k: _without_runs(v) for k, v in value.items() if k != 'per_run'}
+    return value
 
 
 def main(argv: Optional[list] = None) -> int:
@@ -233,6 +322,12 @@ def main(argv: Optional[list] = None) -> int:
                         help='comma-separated labels of ' + ', '.join(METHODS))
     parser.add_argument('--markdown', type=Path, help='also write the table to this file')
     parser.add_argument('--json', type=Path, help='also write the full results to this file')
+    parser.add_argument('--linear-steps', metavar='M,M', help="sensitivity study: the paper's "
+                        'linear steps in m (trajectory linear_step_m; 0: continuous), e.g. '
+                        "0.25,0.35; with --turn-steps every pair (default: the file's)")
+    parser.add_argument('--turn-steps', metavar='DEG,DEG', help='sensitivity study: turn '
+                        'steps in degrees (trajectory heading_step_deg; 0: continuous), e.g. '
+                        "15,30 (default: the file's)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     try:
@@ -249,8 +344,17 @@ def main(argv: Optional[list] = None) -> int:
             raise FileNotFoundError(f'--params {str(args.params)!r} not found')
         trial = SpotTrial(params_file=args.params, runs=args.runs,
                           max_sim_time_s=args.max_sim_time)
-        summaries = run_trial(trial, {m: METHODS[m] for m in labels}, args.out)
-        table = markdown_table(summaries, trial)
+        linear = _steps(args.linear_steps, '--linear-steps')
+        turns = _steps(args.turn_steps, '--turn-steps')
+        methods = {m: METHODS[m] for m in labels}
+        if linear is None and turns is None:
+            summaries = run_trial(trial, methods, args.out)
+            table = markdown_table(summaries, trial)
+        else:
+            trials = step_grid(trial, linear, turns)
+            summaries = {label: run_trial(setting, methods, args.out / setting_dir(label))
+                         for label, setting in trials.items()}
+            table = sweep_table(summaries, trials) + '\n\n' + trial.description()
         if args.markdown:
             args.markdown.write_text(table + '\n', encoding='utf-8')
         if args.json:
@@ -259,8 +363,7 @@ def main(argv: Optional[list] = None) -> int:
         print(f'spot_experiment: error: {" ".join(str(err).split())}', file=sys.stderr)
         return 2
     print(table)
-    print(json.dumps({label: {k: v for k, v in s.items() if k != 'per_run'}
-                      for label, s in summaries.items()}))
+    print(json.dumps(_without_runs(summaries)))
     return 0
 
 

@@ -122,3 +122,4 @@
     unreachable_after_s: 2.0      # s without odometry: unreachable in /coverage/stats
     odom_history: 0               # 0: odometry best effort; N: reliable keep-last N (--hosts)
     lost_after_s: 30.0            # s without odometry: lost, its cells left to the others
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)

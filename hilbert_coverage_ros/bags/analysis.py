@@ -26,10 +26,12 @@ per-robot accumulators, so memory does not grow with the bag. Robots are the nam
   polyline (segments between consecutive waypoints; a one-waypoint plan is that point). Odometry
   positions are read in the plan's frame (``odom`` coincides with ``map`` in the simulation);
 - visit: an entry into a free cell of the map (``/coverage/map`` in the bag or ``--map``), the
-  start cell counting once; coverage time runs from a robot's (the swarm's) first odometry sample
-  to its last first entry of a cell. A sample's time is its header stamp (when it was measured,
-  as the coverage monitor counts it; on the embedded runtime it equals the bag's receive time,
-  over DDS receive times lag it); messages are taken in receive order.
+  start cell counting once, counted with the monitor's hysteresis (a change of cell counts once
+  the position is ``entry_margin_m`` inside the new cell, core.visits); coverage time runs
+  from a robot's (the swarm's) first odometry sample to its last first entry of a cell. A
+  sample's time is its header stamp (when it was measured, as the coverage monitor counts it; on
+  the embedded runtime it equals the bag's receive time, over DDS receive times lag it);
+  messages are taken in receive order.
 """
 
 from dataclasses import dataclass, field
@@ -58,18 +60,19 @@ TRACE_PLANS = 256  # most plans kept per robot for plots
 class _Coverage:
     """Visits (entries into cells, `core.visits`) of all robots over a grid, for the swarm."""
 
-    def __init__(self, world: grid.GridMap) -> None:
+    def __init__(self, world: grid.GridMap, entry_margin_m: float) -> None:
         self.world = world
+        self.entry_margin_m = visits.entry_margin(entry_margin_m, world.resolution)
         self.counter = visits.VisitCounter(world.free_mask.size, time_dtype=np.int64)
 
     def figures(self, start_ns: Optional[int]) -> dict:
         """Return the swarm's coverage figures, its coverage time counted from start_ns."""
         return _visit_figures(self.counter, self.world.free_mask, start_ns)
 
-    def cell_keys(self, xy: np.ndarray) -> np.ndarray:
-        """Flat [row, col] key of the free cell under each point, NO_CELL outside or blocked."""
-        cells = grid.point_to_cell(xy, self.world.resolution, self.world.origin)
-        return visits.cell_keys(cells, self.world.free_mask)
+    def point_keys(self, xy: np.ndarray) -> tuple:
+        """Return the points' cell keys and which are inside by the margin (visits.point_keys)."""
+        return visits.point_keys(xy, self.world.free_mask, self.world.resolution,
+                                 self.world.origin, self.entry_margin_m)
 
 
 class _RobotVisits:
@@ -82,8 +85,8 @@ class _RobotVisits:
 
     def count(self, xy: np.ndarray, stamps: np.ndarray) -> None:
         """Count the entries of the next samples (positions xy, header stamps in ns)."""
-        keys = self.coverage.cell_keys(xy)
-        entering, self.last_key = visits.entries(keys, self.last_key)
+        keys, inside = self.coverage.point_keys(xy)
+        entering, self.last_key = visits.entries(keys, self.last_key, inside)
         keys, stamps = keys[entering], stamps[entering]
         self.coverage.counter.enter(keys, stamps)
         self.counter.enter(keys, stamps, check=False)  # checked by the swarm's counter
@@ -246,12 +249,13 @@ class Analysis:
     world: Optional[grid.GridMap] = None
     traces: dict = field(default_factory=dict)
     visit_counts: Optional[np.ndarray] = None
+    entry_margin_m: float = visits.DEFAULT_ENTRY_MARGIN_M
 
     def as_dict(self) -> dict:
         """Return the machine-readable result (the keys docs/design.md fixes first)."""
         return _finite({'partial': self.partial, 'robots': self.robots, 'swarm': self.swarm,
                         'bag': self.bag, 'map_source': self.map_source,
-                        'problems': self.problems})
+                        'entry_margin_m': self.entry_margin_m, 'problems': self.problems})
 
 
 def _finite(value):
@@ -281,9 +285,12 @@ def _bag_map(path: Path) -> Optional[grid.GridMap]:
 
 
 def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = False,
-            map_source: Optional[str] = None) -> Analysis:
+            map_source: Optional[str] = None,
+            entry_margin_m: float = visits.DEFAULT_ENTRY_MARGIN_M) -> Analysis:
     """
     Analyse a bag in one streaming pass; ``world`` overrides the bag's /coverage/map.
+
+    Visits count with hysteresis ``entry_margin_m`` (m; core.visits.point_keys, 0: none).
 
     Raises BagError when nothing can be analysed (unreadable bag, no robot odometry, a needed
     topic of an unexpected type); FileNotFoundError when the bag does not exist.
@@ -294,7 +301,8 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
     if world is None:
         world = _bag_map(path)
         map_source = MAP_TOPIC if world is not None else None
-    coverage = _Coverage(world) if world is not None else None
+    visits.entry_margin(entry_margin_m, 1.0)  # a bad margin is refused with or without a map
+    coverage = _Coverage(world, entry_margin_m) if world is not None else None
     robots: dict = {}
     corrupt: dict = {}
     stream = BagStream(path)
@@ -365,7 +373,8 @@ def analyse(bag: str, world: Optional[grid.GridMap] = None, keep_traces: bool = 
                            r.plan_trace) for r in with_odom.values()}
     return Analysis(bag=str(bag), partial=bool(problems), problems=problems, robots=summaries,
                     swarm=swarm, map_source=map_source, world=world, traces=traces,
-                    visit_counts=None if coverage is None else coverage.counter.visits.copy())
+                    visit_counts=None if coverage is None else coverage.counter.visits.copy(),
+                    entry_margin_m=float(entry_margin_m))
 
 
 def natural_key(name: str) -> list:

@@ -69,10 +69,19 @@ class CoverageStats:
 
 
 class CoverageTracker:
-    """Counts visits of several robots to the free cells of one map (see core.visits)."""
+    """
+    Counts visits of several robots to the free cells of one map (see core.visits).
 
-    def __init__(self, free_mask: np.ndarray, robots: int) -> None:
+    `observe_position` counts from poses, with the entry margin (hysteresis, core.visits); the
+    map's cells are `resolution` m squares from `origin`. `observe` counts from cells.
+    """
+
+    def __init__(self, free_mask: np.ndarray, robots: int, resolution: float = 1.0,
+                 origin=(0.0, 0.0), entry_margin_m: float = 0.0) -> None:
         """Track `robots` robots over `free_mask` (bool [row, col])."""
+        visits.entry_margin(entry_margin_m, resolution)
+        self.resolution, self.origin = float(resolution), origin
+        self.entry_margin_m = float(entry_margin_m)
         self.free_mask = np.asarray(free_mask, dtype=bool)
         if self.free_mask.ndim != 2 or not self.free_mask.any():
             raise ValueError(
@@ -117,14 +126,28 @@ class CoverageTracker:
         staying adds nothing. Cells off the map or on obstacles count no visit, but leaving them
         into a free cell does.
         """
+        key = visits.cell_keys(np.array([[int(cell[0]), int(cell[1])]]), self.free_mask)
+        return self._count(robot, key, None, time_s)
+
+    def observe_position(self, robot: int, x: float, y: float, time_s: float) -> bool:
+        """
+        Record that `robot` is at map-frame (`x`, `y`) m at `time_s`; return True on a first entry.
+
+        As `observe`, but a change of cell counts only once the robot is inside the new cell by
+        the entry margin (core.visits.point_keys); until then it stays in the cell it was in.
+        """
+        key, inside = visits.point_keys(np.array([[x, y]], dtype=np.float64), self.free_mask,
+                                        self.resolution, self.origin, self.entry_margin_m)
+        return self._count(robot, key, inside, time_s)
+
+    def _count(self, robot: int, key: np.ndarray, inside, time_s: float) -> bool:
         if not 0 <= robot < self.counter.robots:
             raise ValueError(f'robot {robot} is not one of 0..{self.counter.robots - 1}')
         if not np.isfinite(time_s):
             raise ValueError(f'time_s must be finite, got {time_s}')
         if np.isnan(self.start_time_s):
             self.start_time_s = float(time_s)
-        key = visits.cell_keys(np.array([[int(cell[0]), int(cell[1])]]), self.free_mask)
-        entering, self.last_key[robot] = visits.entries(key, self.last_key[robot])
+        entering, self.last_key[robot] = visits.entries(key, self.last_key[robot], inside)
         return bool(self.counter.enter(key[entering], float(time_s), robot).any())
 
     def stats(self) -> CoverageStats:

@@ -17,13 +17,26 @@ Visits as docs/design.md defines them: which samples enter a cell (`entries`), a
 
 A visit is an entry of an agent into a cell: its start cell counts once, staying adds none, and
 leaving the map or an obstacle into a free cell is an entry. Cells are flat ``[row, col]`` keys.
+
+Entries of robots seen through their poses count with hysteresis (`point_keys`, `entries`): a
+change of cell counts once the robot is inside the new cell by the entry margin, so a robot that
+stops on a border (the paper's 0.25 m steps end on the borders of 2 m cells) does not flicker
+between the cells its noisy odometry falls in.
 """
 
-from typing import Union
+import math
+from typing import Optional, Union
 
+from hilbert_coverage_ros.core import grid
 import numpy as np
 
 NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot not seen yet
+
+# m: a change of cell counts once the pose is this far inside the new cell. The kinematic sim's
+# odometry (params/spot_5x5.yaml noise) flickers up to 0.026 m into the next cell while the robot
+# stands on a border (docs/results.md, "Cell entries with hysteresis"); 0.1 m is four times that.
+DEFAULT_ENTRY_MARGIN_M = 0.1
+MAX_MARGIN_FRACTION = 0.25  # the margin is capped at this fraction of the cell size
 
 CellIndex = Union[int, slice, np.ndarray]
 _UNSIGNED = {size: np.dtype(f'u{size}') for size in (1, 2, 4, 8)}  # key width -> view
@@ -52,22 +65,63 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
     return np.where(inside & free.ravel()[flat], flat, NO_CELL)
 
 
-def entries(keys: np.ndarray, last_key: int = NO_CELL) -> tuple[np.ndarray, int]:
+def entry_margin(entry_margin_m: float, resolution: float) -> float:
+    """Return the margin that applies in cells of `resolution` m; ValueError on a bad margin."""
+    margin = float(entry_margin_m)
+    if not (math.isfinite(margin) and margin >= 0.0):
+        raise ValueError(f'entry_margin_m must be finite and >= 0, got {entry_margin_m!r}')
+    return min(margin, MAX_MARGIN_FRACTION * float(resolution))
+
+
+def point_keys(xy: np.ndarray, free_mask: np.ndarray, resolution: float, origin=(0.0, 0.0),
+               entry_margin_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the keys of map-frame points ((N, 2) m) and which ones are inside by the margin.
+
+    A point is inside its cell by the margin when every border of the cell (free or not) is at
+    least ``min(entry_margin_m, MAX_MARGIN_FRACTION * resolution)`` away; `entries` lets only
+    such points change the cell a robot is held in. Raises ValueError on a negative or
+    non-finite margin, and (grid.point_to_cell) on non-finite points.
+    """
+    margin = entry_margin(entry_margin_m, resolution)
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    cells = grid.point_to_cell(xy, resolution, origin)
+    keys = cell_keys(cells, free_mask)
+    if margin == 0.0:
+        return keys, np.ones(keys.shape, dtype=bool)
+    # Distance to the cell's borders, per axis: from its low border and to its high one.
+    low = xy - (cells * float(resolution) + np.asarray(origin, dtype=np.float64))
+    depth = np.minimum(low, float(resolution) - low).min(axis=1)
+    return keys, depth >= margin
+
+
+def entries(keys: np.ndarray, last_key: int = NO_CELL,
+            inside: Optional[np.ndarray] = None) -> tuple[np.ndarray, int]:
     """
     Tell which of one robot's successive samples enter a cell; return (mask, key to carry).
 
     `keys` are the robot's cells in order (NO_CELL, or any negative key, where it is in no free
-    cell) and `last_key` the key its previous sample was in (NO_CELL before its first sample,
-    whose cell is then its start cell). A sample enters when it is in a free cell other than
-    the one of the sample before. The returned key is the `last_key` of the next batch.
+    cell) and `last_key` the key it was held in before them (NO_CELL before its first sample).
+    The robot is held in a sample's cell when the sample is `inside` it by the margin
+    (`point_keys`; None: every sample), else in the cell it was held in before: a sample enters
+    when it moves the hold to a free cell other than the one before. Without a margin that is
+    every change of cell, the first sample's cell counting as the start cell. The returned key
+    (the cell the robot is held in after the last sample) is the `last_key` of the next batch.
 
-    This is the one place the entry rule lives: a hysteresis rule (a change of cell counts only
-    once the robot is inside the new cell by a margin) would take the samples' positions within
-    their cells here and carry the cell the robot is held in as the returned key.
+    A sample that enters is in the cell it enters (``keys[mask]``). This is the one place the
+    entry rule lives (docs/design.md, "Visits").
     """
     keys = _check_keys(keys)
     if keys.size == 0:
         return np.zeros(0, dtype=bool), int(last_key)
+    if inside is not None:
+        inside = np.asarray(inside, dtype=bool)
+        if inside.shape != keys.shape:
+            raise ValueError(f'inside must have the shape of keys {keys.shape}, got shape '
+                             f'{inside.shape}')
+        # Each sample is held in the cell of the latest sample inside by the margin.
+        latest = np.maximum.accumulate(np.where(inside, np.arange(keys.size), -1))
+        keys = np.where(latest >= 0, keys[np.maximum(latest, 0)], last_key)
     previous = np.empty(keys.shape, dtype=np.int64)
     previous[0] = last_key
     previous[1:] = keys[:-1]

@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import sys
 from typing import Any
 
-from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.coverage_tracking import (
     CoverageStats, CoverageTracker, LOST, reachability, REACHABLE)
+from hilbert_coverage_ros.core.visits import DEFAULT_ENTRY_MARGIN_M
 from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_TIME_S,
@@ -42,7 +42,6 @@ from hilbert_coverage_ros.nodes.common import (
 from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.runtime.node_handle import NodeHandle
 from hilbert_coverage_ros.runtime.params import declare_params, param
-import numpy as np
 
 
 @dataclass
@@ -70,6 +69,10 @@ class CoverageMonitorParams(MapParams):
     lost_after_s: float = param(
         30.0, 's without odometry before a robot is marked lost (its cells left to the others)',
         lo=MIN_TIME_S, hi=MAX_TIME_S)
+    entry_margin_m: float = param(
+        DEFAULT_ENTRY_MARGIN_M, 'm, a visit to a new cell counts once the robot is this '
+        'far inside it (hysteresis against odometry flicker on borders; capped at a quarter '
+        'cell); 0: every change of cell', lo=0.0, hi=1e3)
 
 
 @dataclass(frozen=True)
@@ -123,7 +126,8 @@ class CoverageMonitorNode:
         self.node = node
         self.params = p = declare_params(node, CoverageMonitorParams)
         self.map = map_from_params(p)
-        self.tracker = CoverageTracker(self.map.free_mask, p.robots)
+        self.tracker = CoverageTracker(self.map.free_mask, p.robots, self.map.resolution,
+                                       self.map.origin, p.entry_margin_m)
         self.robot_names = [f'{p.robot_prefix}{i}' for i in range(p.robots)]
         self.map_pub = node.create_publisher(msgs.OccupancyGrid, MAP_TOPIC, qos.LATCHED)
         self.stats_pub = node.create_publisher(msgs.DiagnosticArray, STATS_TOPIC, qos.STREAM)
@@ -146,16 +150,14 @@ class CoverageMonitorNode:
         return on_odom
 
     def on_odom(self, robot: int, msg: Any) -> None:
-        """Record the cell robot `robot` is in."""
+        """Record where robot `robot` is (a visit: CoverageTracker.observe_position)."""
         p = self.params
         state = conversions.odometry_to_pose(msg)
         topic = f'/{self.robot_names[robot]}/{ODOM_TOPIC}'
         check_frame(topic, str(msg.header.frame_id), p.odom_frame)
         check_fresh(topic, state.stamp_ns, now_ns(self.node), p.max_odom_age_s)
         check_position(topic, state.x, state.y)
-        cell = grid.point_to_cell(np.array([[state.x, state.y]]), self.map.resolution,
-                                  self.map.origin)[0]
-        self.tracker.observe(robot, cell, state.stamp_ns / NS_PER_S)
+        self.tracker.observe_position(robot, state.x, state.y, state.stamp_ns / NS_PER_S)
         self.poses[robot] = (state.x, state.y, state.theta, state.stamp_ns)
 
     def publish_poses(self) -> None:
