@@ -36,6 +36,7 @@
     deadlock_timeout_s: 10.0      # s without a possible plan before lower indices give way
     max_pose_age_s: 1.0           # s, older poses of other robots are ignored
     clearance_m: 1.5              # m, also block cells this near another robot (2 m cells: none)
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)
 
 /**/trajectory:
   ros__parameters:

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import sys
 from typing import Any, Optional
 
-from hilbert_coverage_ros.core import grid
+from hilbert_coverage_ros.core import grid, visits
 from hilbert_coverage_ros.core.coverage_tracking import decode_coverage
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.graph import MAP_TOPIC, ODOM_TOPIC, SWARM_POSES_TOPIC, WAYPOINTS_TOPIC
@@ -90,6 +90,10 @@ class PlannerParams(MapParams):
         MIN_SEPARATION_M, "m, cells whose centres lie closer than this to another robot's cell "
         'or reservation are blocked too (with 2 m cells: none; keep it the bridge '
         'min_separation_m)', lo=0.0, hi=100.0)
+    entry_margin_m: float = param(
+        visits.DEFAULT_ENTRY_MARGIN_M, "m, the robot's cell changes once it is this far inside "
+        "the new one (the coverage monitor's hysteresis: no flicker on borders); 0: at once",
+        lo=0.0, hi=1e3)
 
 
 class PlannerNode:
@@ -138,6 +142,10 @@ class PlannerNode:
         check_position(ODOM_TOPIC, state.x, state.y)
         cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
                                self.map, p.settle_radius_m, p.stop_speed_mps)
+        _, inside = visits.point_keys(np.array([[state.x, state.y]]), self.map.free_mask,
+                                      self.map.resolution, self.map.origin, p.entry_margin_m)
+        if not inside[0] and self.planner.cell is not None:
+            cell = self.planner.cell  # near a border: still in its cell (core.visits.entries)
         self.planner.observe_cell(cell, settled)
         self.position = np.array([state.x, state.y])
         self.stopped = float(np.hypot(state.vx, state.vy)) < p.stop_speed_mps

@@ -135,7 +135,7 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     When `stall_steps` consecutive policy steps find no new cell, the plan takes the BFS route to
     the nearest unvisited cell and hands back to the policy (counted in `Plan.bfs_detours`). The
     roll-out ends early when every reachable free cell is visited. `resume` continues the state
-    of an earlier roll-out (the source's pointer is set from it when it has one). `blocked`
+    of an earlier roll-out (a source's pointer is set from it, None restarting it). `blocked`
     (bool [row, col]) cells count as obstacles for this roll-out (other robots' cells and
     reservations, keep_apart); the start cell never is.
     """
@@ -152,8 +152,7 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
         free[cell[1], cell[0]] = True
         model = CoverageModel(free_mask=free, visited=model.visited)
     model.mark(cell)
-    stateful = hasattr(choose_action, 'pointer')
-    if stateful and resume.pointer is not None:
+    if hasattr(choose_action, 'pointer'):  # None: not started (at the start cell's rank)
         choose_action.pointer = resume.pointer
     cells = [cell.copy()]
     stalled = resume.stalled
