@@ -126,7 +126,7 @@ class SpotTrial:
             robots=1, params_file=self.params_file, max_sim_time_s=self.max_sim_time_s, bag=bag,
             policy=policy, extra=extra)
 
-    def description(self) -> str:
+    def description(self, steps: bool = True) -> str:
         """Describe the scenario as the runs see it (the file's values, the actual start)."""
         grid = node_settings(self.params_file, 'planner', MapParams)
         traj = self.trajectory()
@@ -136,15 +136,17 @@ class SpotTrial:
             f'{ROBOT}/kinematic_sim')
         turns = (f'turns in place in {traj.heading_step_deg:g}-degree rest-to-rest steps'
                  if traj.heading_step_deg else 'continuous turns in place')
-        steps = (f', {traj.linear_step_m:g} m rest-to-rest linear steps'
-                 if traj.linear_step_m else '')
+        linear = (f', {traj.linear_step_m:g} m rest-to-rest linear steps'
+                  if traj.linear_step_m else '')
+        if not steps:  # a sweep: the steps are the table's
+            turns, linear = 'linear and turn steps (rest to rest) as in the table', ''
         seed = self.base_seed()
         return (
             f'{grid.map_width_cells} x {grid.map_height_cells} grid of '
             f'{grid.map_cell_size_m:g} m cells (`{self.params_file.name}`), one simulated Spot '
             f'from ({start["start_x_m"]:g}, {start["start_y_m"]:g}) m, v_max '
             f'{traj.v_max_mps:g} m/s, a_max {traj.a_max_mps2:g} m/s², omega_max '
-            f'{traj.omega_max_radps:g} rad/s, corners {traj.corner!r}, {turns}{steps}; '
+            f'{traj.omega_max_radps:g} rad/s, corners {traj.corner!r}, {turns}{linear}; '
             f'odometry noise {sim.odom_position_noise_m:g} m / {sim.odom_heading_noise_rad:g} '
             f'rad, scale drift {sim.odom_scale_drift:g}/sqrt(s), heading drift '
             f'{sim.odom_heading_drift:g} rad/s/sqrt(s); {self.runs} runs per method (simulator '
@@ -354,7 +356,7 @@ def main(argv: Optional[list] = None) -> int:
             trials = step_grid(trial, linear, turns)
             summaries = {label: run_trial(setting, methods, args.out / setting_dir(label))
                          for label, setting in trials.items()}
-            table = sweep_table(summaries, trials) + '\n\n' + trial.description()
+            table = sweep_table(summaries, trials) + '\n\n' + trial.description(steps=False)
         if args.markdown:
             args.markdown.write_text(table + '\n', encoding='utf-8')
         if args.json:
