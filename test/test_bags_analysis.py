@@ -21,7 +21,7 @@ import tempfile
 from bag_messages import (
     cell_path, CUSTOM_DEF, DT, line_run, NS, occupancy, odom, plan, STORAGES, TS, write_bag)
 from hilbert_coverage_ros.bags import analysis
-from hilbert_coverage_ros.core import grid, map_files
+from hilbert_coverage_ros.core import grid, map_files, visits
 from hilbert_coverage_ros.core.coverage_tracking import CoverageTracker
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -99,19 +99,25 @@ def test_coverage_time_and_redundancy_match_hand_counts(tmp_path, storage):
 @given(st.lists(st.tuples(st.integers(0, 1), st.integers(0, 4), st.integers(1, 3)),
                 min_size=1, max_size=20))
 def test_visits_agree_with_the_coverage_monitor_tracker(moves):
-    """Random walks (leaving the map, hitting the obstacle) count as coverage_tracking counts."""
+    """
+    Random walks (leaving the map, hitting the obstacle) count as coverage_tracking counts.
+
+    Samples swing up to 0.2 m off the centres of 0.5 m cells, so some lie within the 0.1 m
+    entry margin of a border: both count them with the same hysteresis.
+    """
     free = np.ones((3, 4), bool)
     free[1, 1] = False
     cells = {0: np.array([0, 0]), 1: np.array([3, 2])}
-    tracker = CoverageTracker(free, robots=2)
+    tracker = CoverageTracker(free, robots=2, resolution=0.5,
+                              entry_margin_m=visits.DEFAULT_ENTRY_MARGIN_M)
     messages, t_ns = [], 0
     for robot, action, dwell in moves:
         cells[robot] = np.clip(cells[robot] + grid.ACTION_DELTAS[action], -1, 4)
         for _ in range(dwell):
             t_ns += DT
-            x, y = (cells[robot] + 0.5) * 0.5 + 0.01 * np.sin(t_ns)  # 0.5 m cells, jitter
+            x, y = (cells[robot] + 0.5) * 0.5 + 0.2 * np.sin([t_ns, 2.0 * t_ns])  # jitter
             messages.append((f'/robot_{robot}/odom', t_ns, odom(t_ns, float(x), float(y))))
-            tracker.observe(robot, grid.point_to_cell(np.array([[x, y]]), 0.5)[0], t_ns / NS)
+            tracker.observe_position(robot, x, y, t_ns / NS)
     messages.append(('/coverage/map', 0, occupancy(0, free, 0.5)))
     with tempfile.TemporaryDirectory() as tmp:
         result = analysis.analyse(str(write_bag(Path(tmp) / 'b', StoragePlugin.MCAP, messages)))
@@ -126,6 +132,25 @@ def test_visits_agree_with_the_coverage_monitor_tracker(moves):
         assert swarm['coverage_time_s'] is None and swarm['redundancy'] is None
     for name, robot in result.robots.items():
         assert robot['visits'] == expected.robot_visits[int(name[-1])]
+
+
+def test_odometry_flickering_on_a_border_is_one_entry_with_the_margin(tmp_path):
+    """A robot resting on the border of two 2 m cells (the 0.25 m steps): 2 visits, not 42."""
+    free = np.ones((1, 2), bool)
+    x = np.concatenate([np.full(10, 1.0), 2.0 + 0.02 * (-1.0) ** np.arange(40),
+                        np.full(10, 3.0)])  # centre of (0, 0), the border, centre of (1, 0)
+    messages = [('/coverage/map', 0, occupancy(0, free, 2.0))]
+    messages += line_run('robot_0', np.column_stack([x, np.ones_like(x)]), start_ns=DT)
+    bag = str(write_bag(tmp_path / 'bag', StoragePlugin.MCAP, messages))
+    result = analysis.analyse(bag)
+    assert (result.swarm['visits'], result.swarm['redundancy']) == (2, 1.0)
+    assert result.as_dict()['entry_margin_m'] == visits.DEFAULT_ENTRY_MARGIN_M
+    assert result.swarm['coverage_time_s'] == pytest.approx(50 * DT / NS)  # once 0.1 m inside
+    raw = analysis.analyse(bag, entry_margin_m=0.0)
+    assert raw.swarm['visits'] == 42 and raw.swarm['coverage_time_s'] == pytest.approx(
+        10 * DT / NS)  # every flicker an entry; the first touch of the border
+    with pytest.raises(ValueError, match='entry_margin_m'):
+        analysis.analyse(bag, entry_margin_m=-1.0)
 
 
 def test_map_file_overrides_the_bag(tmp_path):

@@ -65,6 +65,22 @@ def test_empty_tracker_and_bad_input():
         CoverageTracker(np.ones((2, 2), dtype=bool), robots=0)
 
 
+def test_positions_change_cell_only_inside_by_the_margin():
+    """observe_position holds the robot in its cell until it is entry_margin_m inside the next."""
+    tracker = CoverageTracker(np.ones((1, 3), dtype=bool), robots=1, resolution=2.0,
+                              origin=(-1.0, 0.0), entry_margin_m=0.1)
+    assert tracker.observe_position(0, 0.0, 1.0, 0.0)  # start cell (0, 0)
+    for t, x in enumerate((0.98, 1.02, 0.99, 1.05, 1.01), start=1):  # on the border x = 1 m
+        assert not tracker.observe_position(0, x, 1.0, float(t))
+    assert tracker.observe_position(0, 1.2, 1.0, 6.0)  # 0.2 m inside (1, 0): entered
+    assert not tracker.observe_position(0, 0.95, 1.0, 7.0)  # back 5 cm: still in (1, 0)
+    stats = tracker.stats()
+    assert (stats.visits, stats.unique_cells, stats.redundancy) == (2, 2, 1.0)
+    assert stats.coverage_time_s == pytest.approx(6.0)
+    with pytest.raises(ValueError, match='entry_margin_m'):
+        CoverageTracker(np.ones((1, 3), dtype=bool), robots=1, entry_margin_m=float('inf'))
+
+
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2 ** 31 - 1))
 def test_encoding_round_trips_and_marks_obstacles(seed):

@@ -131,3 +131,21 @@ def test_cli_missing_bag_and_module_entry(tmp_path, capsys):
     done = subprocess.run([sys.executable, '-m', 'hilbert_coverage_ros.fidelity', '--help'],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0 and '--plot' in done.stdout
+
+
+def test_cli_entry_margin_defaults_to_the_monitors_and_a_bad_one_exits_2(tmp_path, capsys):
+    """--entry-margin (m): the monitor's default; 0 counts every flicker on a border."""
+    from hilbert_coverage_ros.nodes.coverage_monitor import CoverageMonitorParams
+
+    x = np.concatenate([np.full(5, 0.5), 1.0 + 0.01 * (-1.0) ** np.arange(6), np.full(5, 1.5)])
+    messages = [('/coverage/map', 0, occupancy(0, np.ones((1, 2), bool), 1.0))]
+    bag = write_bag(tmp_path / 'bag', StoragePlugin.MCAP,
+                    messages + line_run('robot_0', np.column_stack([x, np.full(16, 0.5)])))
+    assert fidelity.build_parser().get_default('entry_margin') == \
+        CoverageMonitorParams().entry_margin_m
+    docs = [json.loads(run_cli([bag, '--json', *extra], capsys)[1])
+            for extra in ([], ['--entry-margin', '0'])]
+    assert [d['swarm']['visits'] for d in docs] == [2, 8]
+    assert [d['entry_margin_m'] for d in docs] == [CoverageMonitorParams().entry_margin_m, 0.0]
+    code, _, err = run_cli([bag, '--entry-margin', '-0.5'], capsys)
+    assert code == 2 and len(err) == 1 and 'entry_margin_m' in err[0]

@@ -75,12 +75,23 @@ def test_map_and_stats_follow_the_robots():
     robots = conversions.statuses_from_diagnostic_array(graph.stats[-1])[1:]
     assert [r['hardware_id'] for r in robots] == ['robot_0', 'robot_1']
     assert [r['values']['cells_first_visited'] for r in robots] == ['2', '1']
-    for robot, x, y in ((1, 1.0, 3.0), (1, -0.5, 3.0), (0, 4.0, 1.0)):
+    for robot, x, y in ((1, 1.5, 3.0), (1, -0.5, 3.0), (0, 4.0, 1.0)):
         graph.at(robot, x, y)
     graph.executor.spin_for(0.5)
     values = graph.swarm_values()
     assert values['covered'] == 'true' and float(values['coverage_ratio']) == 1.0
     assert graph.logged('INFO', 'covered all 6 free cells')
+
+
+@pytest.mark.parametrize('margin, visits', [(None, 2), (0.0, 6)])
+def test_odometry_flickering_on_a_border_counts_once_with_the_entry_margin(margin, visits):
+    """A robot resting on x = 1 m, the border of (0, 0) and (1, 0), then moving into (1, 0)."""
+    graph = Graph(**({} if margin is None else {'entry_margin_m': margin}))
+    for x in (0.0, 1.02, 0.98, 1.03, 0.99, 1.01, 2.0):
+        graph.at(0, x, 1.0)
+    graph.executor.spin_for(0.5)
+    values = graph.swarm_values()
+    assert values['visits'] == str(visits) and values['unique_cells'] == '2'
 
 
 def test_obstacles_are_marked_in_the_map():
@@ -141,7 +152,8 @@ def test_absurd_odometry_and_cell_sizes_are_refused_at_the_boundary():
 
 def test_a_failing_callback_is_logged_and_the_monitor_keeps_running(monkeypatch):
     graph = Graph()
-    monkeypatch.setattr(graph.under_test.tracker, 'observe', raising(RuntimeError('boom')))
+    monkeypatch.setattr(graph.under_test.tracker, 'observe_position',
+                        raising(RuntimeError('boom')))
     graph.at(0, 0.0, 1.0)
     assert graph.logged('ERROR', 'RuntimeError: boom')
     monkeypatch.undo()

@@ -153,6 +153,61 @@ def test_cell_keys_mark_cells_off_the_map_and_obstacles():
         visits.cell_keys(np.zeros((2, 2)), free)
 
 
+def reference_held(keys: list, inside: list, last: int) -> list:
+    """Entries with hysteresis sample by sample: the hold moves only on a sample inside."""
+    flags = []
+    for key, deep in zip(keys, inside, strict=True):
+        held = key if deep else last
+        flags.append(held >= 0 and held != last)
+        last = held
+    return flags
+
+
+@settings(max_examples=150, deadline=None)
+@given(samples=st.lists(st.tuples(st.integers(NO_CELL, CELLS - 1), st.booleans()), max_size=40),
+       last=st.integers(NO_CELL, CELLS - 1), split=st.integers(0, 40))
+def test_with_a_margin_the_hold_moves_only_on_samples_inside(samples, last, split):
+    """Vectorised hold == the per-sample rule; batches split anywhere; entering keys are real."""
+    keys = np.array([k for k, _ in samples], dtype=np.int64)
+    inside = np.array([d for _, d in samples], dtype=bool)
+    entering, carried = visits.entries(keys, last, inside)
+    assert entering.tolist() == reference_held(keys.tolist(), inside.tolist(), last)
+    assert inside[entering].all()  # an entry is a sample inside the cell it enters
+    head, middle = visits.entries(keys[:split], last, inside[:split])
+    tail, end = visits.entries(keys[split:], middle, inside[split:])
+    assert np.concatenate([head, tail]).tolist() == entering.tolist() and end == carried
+    assert visits.entries(keys, last, np.ones(len(keys), bool))[0].tolist() == \
+        visits.entries(keys, last)[0].tolist()  # every sample inside: no hysteresis
+
+
+def test_a_robot_standing_on_a_border_enters_once_with_the_margin():
+    """Odometry flickering 2 cm around x = 2 m (two 2 m cells): one entry, not one per flicker."""
+    free = np.ones((1, 2), dtype=bool)
+    rng = np.random.default_rng(0)
+    x = np.concatenate([np.linspace(1.0, 2.0, 20), 2.0 + rng.uniform(-0.02, 0.02, 200),
+                        np.linspace(2.0, 3.0, 20)])
+    xy = np.column_stack([x, np.full(x.size, 1.0)])
+    keys, inside = visits.point_keys(xy, free, 2.0, entry_margin_m=0.1)
+    entering, last = visits.entries(keys, NO_CELL, inside)
+    assert keys[entering].tolist() == [0, 1] and last == 1
+    assert x[entering][1] >= 2.1 and x[np.flatnonzero(entering)[1] - 1] < 2.1  # 0.1 m inside
+    raw, _ = visits.entries(keys)
+    assert raw.sum() > 20  # without the margin every flicker counts
+
+
+def test_the_margin_is_measured_to_every_border_and_capped_at_a_quarter_cell():
+    free = np.array([[True, False]])
+    xy = np.array([[0.5, 0.5], [0.05, 0.5], [0.5, 0.95], [1.5, 0.5], [-0.5, 0.5], [0.3, 0.3]])
+    keys, inside = visits.point_keys(xy, free, 1.0, (0.0, 0.0), 0.1)
+    assert keys.tolist() == [0, 0, 0, NO_CELL, NO_CELL, 0]
+    assert inside.tolist() == [True, False, False, True, True, True]
+    assert visits.entry_margin(0.5, 1.0) == 0.25 and visits.entry_margin(0.1, 2.0) == 0.1
+    fine = np.array([[0.05, 0.05], [0.02, 0.05], [0.126, 0.05]])  # 2.5 cm in 10 cm cells
+    assert visits.point_keys(fine, np.ones((1, 2), bool), 0.1, (0.0, 0.0), 0.1)[1].tolist() == [
+        True, False, True]
+    assert visits.point_keys(xy, free, 1.0)[1].all()  # no margin
+
+
 @pytest.mark.parametrize('call, match', [
     (lambda c: c.enter(np.array([4]), 0.0), 'keys'),
     (lambda c: c.enter(np.array([NO_CELL]), 0.0), 'keys'),
@@ -162,6 +217,10 @@ def test_cell_keys_mark_cells_off_the_map_and_obstacles():
     (lambda c: c.enter(np.array([0, 1]), np.zeros(3)), 'times'),
     (lambda c: c.enter(np.array([0, 1]), 0.0, np.zeros(1, dtype=int)), 'robots'),
     (lambda c: visits.entries(np.zeros((2, 2), dtype=np.int64)), 'keys'),
+    (lambda c: visits.entries(np.zeros(2, dtype=np.int64), 0, np.ones(3, bool)), 'inside'),
+    (lambda c: visits.point_keys(np.zeros((1, 2)), np.ones((2, 2), bool), 1.0,
+                                 entry_margin_m=-0.1), 'entry_margin_m'),
+    (lambda c: visits.entry_margin(math.nan, 1.0), 'entry_margin_m'),
     (lambda c: VisitCounter(0), 'cells'),
     (lambda c: VisitCounter(3, robots=0), 'robots'),
     (lambda c: VisitCounter(3, time_dtype=bool), 'time_dtype'),
