@@ -111,6 +111,18 @@ def test_replans_when_the_robot_leaves_the_plan_and_not_while_on_it(monkeypatch)
     assert len(graph.plans) == 2 and graph.plan_cells()[0] == [2, 2]
 
 
+@pytest.mark.parametrize('margin, plans_on_the_border', [(None, 1), (0.0, 2)])
+def test_the_robot_cell_changes_with_the_entry_margin(monkeypatch, margin, plans_on_the_border):
+    """Odometry 3 cm across the border into (1, 1), off the plan: no re-plan with the margin."""
+    graph = Graph(monkeypatch, **({} if margin is None else {'entry_margin_m': margin}))
+    graph.at_cell(0, 0)
+    graph.at_cell(1, 0, speed=0.8)
+    graph.at(3.0, 2.03, speed=0.8)  # the border y = 2 m of (1, 0) and (1, 1)
+    assert len(graph.plans) == plans_on_the_border
+    graph.at(3.0, 2.5, speed=0.8)  # well inside (1, 1): off the plan, planned from there
+    assert len(graph.plans) == 2 and graph.plan_cells()[0] == [1, 1]
+
+
 def test_replans_at_the_end_of_the_plan_once_settled(monkeypatch):
     graph = Graph(monkeypatch, horizon_cells=2)
     graph.at_cell(0, 0)

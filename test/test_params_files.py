@@ -53,6 +53,7 @@ def test_planner_and_monitor_share_one_map(name):
     monitor = load_ros2_params_yaml(PARAMS / name, '/coverage_monitor')
     for field in dataclasses.fields(MapParams):
         assert planner[field.name] == monitor[field.name], field.name
+    assert planner['entry_margin_m'] == monitor['entry_margin_m']  # one cell per pose
 
 
 @pytest.mark.parametrize('name', FILES)

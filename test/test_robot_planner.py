@@ -157,3 +157,17 @@ def test_a_pacing_policy_meets_the_detour_however_often_the_planner_replans():
         now += 1.0
     assert planner.complete and reached == set(range(6))  # the BFS detours took it on
     assert planner.bfs_detours >= 4  # one per cell the policy would never reach
+
+
+def test_a_period_re_plan_in_the_first_cell_resends_the_same_plan():
+    """Stopped in its start cell (a rest between 0.25 m steps): the order starts over there."""
+    free = np.ones((5, 5), dtype=bool)
+    indexer = HilbertIndexer(free)
+    planner = RobotPlanner(free, OrderActions(free, indexer.cells), horizon=24, stall_steps=3,
+                           replan_period_s=5.0)
+    planner.observe_cell(indexer.cells[0])
+    first = planner.update(0.0)
+    planner.observe_cell(indexer.cells[0])
+    again = planner.update(5.5)
+    assert again.reason == 'no_progress' and again.bfs_detours == 0
+    assert again.cells.tolist() == first.cells.tolist() == indexer.cells[:25].tolist()

@@ -89,3 +89,37 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
     assert spot_experiment.main(['--out', str(tmp_path), '--runs', '0']) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and all(line.startswith('spot_experiment: error:') for line in err)
+
+
+def test_the_step_grid_sets_the_trajectory_steps_of_every_pair():
+    """--linear-steps x --turn-steps: one trial per pair, each run's trajectory gets them."""
+    trial = spot_experiment.SpotTrial(runs=2)
+    grid = spot_experiment.step_grid(trial, [0.25, 0.35], [15.0, 30.0])
+    assert list(grid) == ['step 0.25 m, turn 15 deg', 'step 0.25 m, turn 30 deg',
+                          'step 0.35 m, turn 15 deg', 'step 0.35 m, turn 30 deg']
+    setting = grid['step 0.35 m, turn 15 deg']
+    cfg = setting.config('ppo', 1, None)
+    assert cfg.extra['/**/trajectory'] == {'linear_step_m': 0.35, 'heading_step_deg': 15.0}
+    sections = swarm_config.run_sections(cfg)
+    values = swarm_config.overrides_for(sections, '/robot_0/trajectory')
+    assert (values['linear_step_m'], values['heading_step_deg']) == (0.35, 15.0)
+    only_turns = spot_experiment.step_grid(trial, None, [15.0])  # the file's 0 m: continuous
+    assert list(only_turns) == ['step 0 m, turn 15 deg']
+    assert spot_experiment.setting_dir('step 0.35 m, turn 15 deg') == 'step0.35m_turn15deg'
+    assert trial.entry_margin_m() == 0.1  # the file's monitor: the bags are scored so
+    assert 'a visit counts once the robot is 0.1 m inside' in trial.description()
+    assert 'as in the table' in trial.description(steps=False)
+    summaries = {label: {'Hilbert sweep': spot_experiment.summarise(
+        [_row(True, 100.0 + k, 1.0, 0.02)])} for k, label in enumerate(grid)}
+    table = spot_experiment.sweep_table(summaries, grid).splitlines()
+    assert len(table) == 6 and table[0].startswith('| Δs (m) | Δθ (deg) | method |')
+    assert table[4].startswith('| 0.35 | 15 | Hilbert sweep | 1/1 | 102.0 | 0.000 | 1.000 |')
+
+
+@pytest.mark.parametrize('flag, value', [('--linear-steps', 'a,b'), ('--linear-steps', '-0.25'),
+                                         ('--turn-steps', ','), ('--turn-steps', '200')])
+def test_bad_step_lists_exit_2_with_one_line(tmp_path, capsys, flag, value):
+    assert spot_experiment.main(['--out', str(tmp_path), flag, value]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith('spot_experiment: error:')
+    assert not any(tmp_path.iterdir())  # refused before any run
