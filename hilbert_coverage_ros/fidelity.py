@@ -25,7 +25,7 @@ from hilbert_coverage_ros.bags.analysis import analyse, natural_key, robot_posit
 from hilbert_coverage_ros.bags.reader import one_line
 from hilbert_coverage_ros.bags.report import Backdrop, format_table, write_plots
 from hilbert_coverage_ros.cli import OneLineErrorParser
-from hilbert_coverage_ros.core import map_files
+from hilbert_coverage_ros.core import map_files, visits
 from hilbert_coverage_ros.robots.keepout_mask import KeepOutMask, load_keepout_mask
 
 
@@ -47,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--keepout-mask', metavar='FILE',
                         help='nav2 keepout filter mask (occupied = keep out): count the ground-'
                         'truth poses inside it, per robot (JSON key keepout_mask)')
+    parser.add_argument('--entry-margin', type=float, default=visits.DEFAULT_ENTRY_MARGIN_M,
+                        metavar='M', help='m, a visit to a new cell counts once the robot is '
+                        "this far inside it, as the coverage monitor's entry_margin_m; 0: "
+                        'every change of cell (default: %(default)s)')
     return parser
 
 
@@ -93,7 +97,7 @@ def main(argv: Optional[list] = None) -> int:
         floor = map_files.load_occupancy(args.floor_plan) if args.floor_plan else None
         mask = load_keepout_mask(args.keepout_mask, 0.0) if args.keepout_mask else None
         result = analyse(args.bag, world=world, keep_traces=bool(args.plot),
-                         map_source=args.map)
+                         map_source=args.map, entry_margin_m=args.entry_margin)
         check = None if mask is None else mask_check(args.bag, mask, args.keepout_mask)
         if args.plot:
             write_plots(result, args.plot, Backdrop(

@@ -40,6 +40,7 @@
     deadlock_timeout_s: 10.0      # s without a possible plan before lower indices give way
     max_pose_age_s: 1.0           # s, older poses of other robots are ignored
     clearance_m: 1.5              # m, also block cells this near another robot (2 m cells: none)
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)
 
 /**/trajectory:
   ros__parameters:
@@ -132,3 +133,4 @@
     unreachable_after_s: 2.0      # s without odometry: unreachable in /coverage/stats
     odom_history: 0               # 0: odometry best effort; N: reliable keep-last N (--hosts)
     lost_after_s: 30.0            # s without odometry: lost, its cells left to the others
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)
