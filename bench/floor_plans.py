@@ -54,9 +54,13 @@ SWARM_CASES = ('office 20x14 @0.05', 'office 30x20 @0.04', 'depot 30x50 @0.03')
 
 
 def door_counts(plan, grid, radius: float) -> dict:
-    """Count the doors a robot passes, those a cell's centre line crosses clear, those open."""
+    """
+    Count the doors a robot passes, those a cell's centre line crosses clear, and those open.
+
+    Open: a border between the cells either side of the door's wall is open with its crossing
+    line (GridMap.crossing_east / crossing_north) through the door.
+    """
     c, (ox, oy) = grid.resolution, grid.origin
-    east, north = grid.borders.east, grid.borders.north
     passable = on_line = opened = 0
     for door in plan.doors:
         if door.width_m <= 2 * radius:
@@ -66,12 +70,14 @@ def door_counts(plan, grid, radius: float) -> dict:
         across = 0 if door.crossing == 'x' else 1
         base = (oy, ox)[across]  # the origin along the wall
         near = math.floor((door.centre[across] - (ox, oy)[across]) / c - 0.5)
-        clear = [k for k in range(math.floor((lo - base) / c), math.floor((hi - base) / c) + 1)
-                 if min(base + (k + 0.5) * c - lo, hi - base - (k + 0.5) * c) > radius]
-        on_line += bool(clear)
-        borders = east if across == 0 else north.T
+        lines = range(math.floor((lo - base) / c), math.floor((hi - base) / c) + 1)
+        on_line += any(min(base + (k + 0.5) * c - lo, hi - base - (k + 0.5) * c) > radius
+                       for k in lines)
+        borders, crossings = ((grid.borders.east, grid.crossing_east) if across == 0
+                              else (grid.borders.north.T, grid.crossing_north.T))
         opened += any(0 <= k < borders.shape[0] and 0 <= near < borders.shape[1]
-                      and borders[k, near] for k in clear)
+                      and borders[k, near]
+                      and lo < base + (k + 0.5) * c + crossings[k, near] < hi for k in lines)
     return {'doors_passable': passable, 'doors_on_a_line': on_line, 'doors_open': opened}
 
 

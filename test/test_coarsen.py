@@ -19,6 +19,7 @@ import time
 
 from hilbert_coverage_ros import orchestrator
 from hilbert_coverage_ros.core import coarsen, map_files
+from hilbert_coverage_ros.core import grid as grid_module
 from hilbert_coverage_ros.core.coarsen import CoarsenSettings, load_coverage_map
 from hilbert_coverage_ros.core.floor_plan import FloorPlanSpec, render_floor_plan
 from hilbert_coverage_ros.core.grid import generate_map
@@ -68,12 +69,14 @@ def wall_with_door(door_width, door_middle_y, resolution=0.05, thickness=0.1):
 @pytest.mark.parametrize('resolution', [0.03, 0.04, 0.05])
 @pytest.mark.parametrize('width, middle, is_open', [
     (1.0, 1.0, True),  # wide, on the centre line y = 1 m
-    (1.2, 1.15, True),  # 0.15 m off the line: 0.45 m from the nearer jamb
+    (1.2, 1.15, True),  # 0.15 m off the line: 0.45 m from the nearer jamb, still on it
+    (1.0, 1.5, True),  # wide, but the centre line runs along its jamb: crossed off the line
+    (0.8, 0.6, True),  # off the line, its clear band 0.55-0.65 m a pixel or two wide
     (0.6, 1.0, False),  # narrower than 2 x 0.35 m: a wall
-    (1.0, 1.5, False),  # wide, but the centre line runs along its jamb
+    (0.6, 1.5, False),  # the same off the line
     (0.0, 1.0, False),  # no door
 ])
-def test_a_door_opens_the_border_only_when_the_robot_passes_on_the_centre_line(
+def test_a_door_opens_the_border_only_when_the_robot_passes_it_clear_of_its_jambs(
         resolution, width, middle, is_open):
     grid = coarsen.coarsen(wall_with_door(width, middle, resolution).image())
     assert grid.resolution == 2.0 and grid.origin == ORIGIN
@@ -81,6 +84,23 @@ def test_a_door_opens_the_border_only_when_the_robot_passes_on_the_centre_line(
     assert bool(grid.borders.east[0, 0]) is is_open
     # Closed: two cells the robot cannot pass between, only one (the largest, the first) stays.
     assert grid.free_mask.tolist() == [[True, is_open]]
+    crossing = 1.0 + float(grid.crossing_east[0, 0])  # m above the origin, on the wall
+    radius = CoarsenSettings().robot_radius_m
+    if not is_open:
+        assert crossing == 1.0
+    elif abs(middle - 1.0) <= width / 2 - radius - 2 * resolution:
+        assert crossing == 1.0  # the centre line is clear: no detour
+    else:  # through the door, at least the radius from both jambs (a pixel's rounding)
+        assert middle - width / 2 + radius - resolution <= crossing
+        assert crossing <= middle + width / 2 - radius + resolution
+        centre = np.array(ORIGIN) + 1.0
+        assert grid_module.waypoints(grid, [[0, 0], [1, 0]]) == pytest.approx(np.array(
+            [centre, centre + [0, crossing - 1], centre + [2, crossing - 1], centre + [2, 0]]))
+
+
+def test_a_door_is_crossed_at_the_middle_of_its_clear_band():
+    grid = coarsen.coarsen(wall_with_door(1.2, 1.4, 0.02).image())  # clear at 1.15-1.65 m
+    assert 1.0 + grid.crossing_east[0, 0] == pytest.approx(1.4, abs=0.03)
 
 
 def test_a_thin_wall_closes_the_border_between_two_free_cells():
@@ -120,13 +140,18 @@ def test_unknown_is_never_free():
         coarsen.coarsen(nothing.image())
 
 
-def test_a_speck_of_noise_blocks_nothing_but_a_post_does():
+def test_a_speck_of_noise_blocks_nothing_but_a_post_is_driven_round():
     speck = Drawing(4.0, 2.0).box(1.95, 0.95, 2.05, 1.05)  # 2 x 2 pixels on the centre line
-    assert coarsen.coarsen(speck.image()).borders.east.all()
+    grid = coarsen.coarsen(speck.image())
+    assert grid.borders.east.all() and grid.crossing_east[0, 0] == 0.0
     nav2_rule = CoarsenSettings(speck_area_m2=0.0)
-    assert not coarsen.coarsen(speck.image(), nav2_rule).borders.east.any()
+    detour = coarsen.coarsen(speck.image(), nav2_rule).crossing_east[0, 0]
+    assert abs(detour) >= 0.05 + 0.35  # nav2's rule: the speck is a post
     post = Drawing(4.0, 2.0).box(1.9, 0.9, 2.1, 1.1)  # 0.2 m x 0.2 m: an obstacle
-    assert not coarsen.coarsen(post.image()).borders.east.any()
+    grid = coarsen.coarsen(post.image())
+    assert grid.borders.east.all() and abs(grid.crossing_east[0, 0]) >= 0.1 + 0.35
+    wall = Drawing(4.0, 2.0).box(1.9, 0.0, 2.1, 1.6)  # 0.4 m free at the top: too narrow
+    assert not coarsen.coarsen(wall.image()).borders.east.any()
 
 
 def test_the_partial_last_column_counts_what_lies_beyond_the_image_as_unknown():
@@ -221,3 +246,26 @@ def test_a_1000_by_1700_pixel_map_loads_and_coarsens_well_under_a_second(tmp_pat
         best = min(best, time.perf_counter() - start)
     assert grid.free_mask.shape == (15, 26) and grid.free_mask.sum() > 100
     assert best < 1.0, f'{best:.2f} s'  # the bench measures it: about 0.2 s on 2 cores
+
+
+def test_a_robot_passes_a_door_off_the_centre_line_through_the_door(tmp_path):
+    from hilbert_coverage_ros.swarm import config as swarm_config
+    from hilbert_coverage_ros.swarm.config import SwarmConfig
+    from hilbert_coverage_ros.swarm.sim_run import run_sim
+
+    drawing = Drawing(4.0, 4.0, origin=(0.0, 0.0))
+    drawing.box(1.95, 0.0, 2.05, 4.0)  # a wall between the west and east columns of cells
+    drawing.box(1.9, 1.2, 2.1, 2.4, 'free')  # its door, off both rows' centre lines (1 m, 3 m)
+    map_files.save_occupancy(drawing.image(), tmp_path / 'plan.yaml')
+    grid = load_coverage_map(tmp_path / 'plan.yaml')
+    assert grid.free_mask.all() and grid.borders.east.any()
+    assert (grid.crossing_east[grid.borders.east] != 0.0).all()  # the door's border only
+    cfg = SwarmConfig(robots=1, params_file=swarm_config.default_params_file(),
+                      max_sim_time_s=300.0, bag=None, map_yaml=str(tmp_path / 'plan.yaml'),
+                      policy='baseline:hilbert_sweep')
+    result, observer = run_sim(cfg)
+    assert result.covered and result.coverage_ratio == 1.0 and result.callback_errors == 0
+    track = np.array(observer.tracks[0].xy)
+    over_the_wall = track[np.abs(track[:, 0] - 2.0) < 0.15]
+    assert len(over_the_wall) > 0  # it went from one column to the other, through the door
+    assert ((over_the_wall[:, 1] > 1.2 + 0.25) & (over_the_wall[:, 1] < 2.4 - 0.25)).all()

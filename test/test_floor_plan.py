@@ -148,12 +148,16 @@ def test_the_coarse_grid_agrees_with_the_ground_truth(seed, resolution):
         pixel = (int((y - spec.origin[1]) / resolution), int((x - spec.origin[0]) / resolution))
         assert to_wall[pixel] > RADIUS, (x, y)
     borders = grid.borders
-    for dr, dc, open_ in ((0, 1, borders.east), (1, 0, borders.north)):
+    for dr, dc, open_, crossing in ((0, 1, borders.east, grid.crossing_east),
+                                    (1, 0, borders.north, grid.crossing_north)):
         for row, col in zip(*np.nonzero(open_), strict=True):
             a, b = rooms[(row, col)], rooms[(row + dr, col + dc)]
             if a & b:
                 continue  # within one room
-            x0, y0 = grid.origin[0] + (col + 0.5) * c, grid.origin[1] + (row + 0.5) * c
+            # The leg across the border, on the crossing line (off the centre line for a door
+            # the line misses).
+            x0 = grid.origin[0] + (col + 0.5) * c + dr * crossing[row, col]
+            y0 = grid.origin[1] + (row + 0.5) * c + dc * crossing[row, col]
             x1, y1 = x0 + dc * c, y0 + dr * c
             through = [d for d in plan.doors if d.box[0] <= max(x0, x1) and min(x0, x1) <=
                        d.box[2] and d.box[1] <= max(y0, y1) and min(y0, y1) <= d.box[3]]

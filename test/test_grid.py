@@ -16,6 +16,7 @@
 
 
 from collections import deque
+import dataclasses
 
 from hilbert_coverage_ros.core import grid
 from hypothesis import given, settings, strategies as st
@@ -125,3 +126,23 @@ def test_far_points_lie_in_far_cells_and_non_finite_ones_in_none():
     assert cells[0].tolist() == [2 ** 62, -2 ** 62] and cells[1].tolist() == [30000, 10000]
     with pytest.raises(ValueError, match='finite'):
         grid.point_to_cell(np.array([[np.nan, 0.0]]), 1.0)
+
+
+def test_waypoints_detour_onto_the_crossing_line_of_a_door_off_the_centre_line():
+    free = np.ones((2, 2), dtype=bool)
+    plain = grid.GridMap(free_mask=free, reward_mask=~free, resolution=2.0, origin=(10.0, 20.0))
+    path = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    centres = np.array([[11.0, 21.0], [13.0, 21.0], [13.0, 23.0], [11.0, 23.0]])
+    assert grid.waypoints(plain, path).tolist() == centres.tolist()
+    doors = dataclasses.replace(plain, crossing_east=np.array([[0.5], [0.0]]),
+                                crossing_north=np.array([[0.0, -0.75]]))
+    points = grid.waypoints(doors, path)
+    assert points.tolist() == [[11.0, 21.0], [11.0, 21.5], [13.0, 21.5], [13.0, 21.0],
+                               [12.25, 21.0], [12.25, 23.0], [13.0, 23.0], [11.0, 23.0]]
+    back = grid.waypoints(doors, path[::-1])  # the same door, driven the other way
+    assert back[-4:].tolist() == [[13.0, 21.0], [13.0, 21.5], [11.0, 21.5], [11.0, 21.0]]
+    assert grid.waypoints(doors, [[0, 0], [1, 1]]).tolist() == [[11.0, 21.0], [13.0, 23.0]]
+    with pytest.raises(ValueError, match='half a cell'):
+        dataclasses.replace(plain, crossing_east=np.array([[1.0], [0.0]]))
+    with pytest.raises(ValueError, match='shape'):
+        dataclasses.replace(plain, crossing_north=np.zeros((2, 2)))

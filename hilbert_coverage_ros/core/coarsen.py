@@ -28,10 +28,14 @@ The rules (docs/design.md, "Floor plans"):
   nav2's inflation does, with a Euclidean distance transform of the fine map. Obstacles are
   the non-free pixels (occupied or unknown; outside the image counts as unknown) except specks:
   8-connected non-free blobs of at most `speck_area_m2` (sensor noise in a SLAM map).
-- The border between two 4-neighbour coverable cells is open only when every pixel of the
-  straight segment between their centres is clear at `robot_radius_m`: a robot driving from
-  centre to centre never comes within its radius of a wall, so a door narrower than twice the
-  radius is a wall, and a door the centre line does not pass through stays closed.
+- The border between two 4-neighbour coverable cells is open when a robot can drive from one
+  centre to the other in the trajectory's axis-aligned legs, every pixel of them clear at
+  `robot_radius_m`: straight from centre to centre, or sideways in the first cell to a line
+  through a door, across the border on it and back to the second centre. It never comes
+  within its radius of a wall, so a door narrower than twice the radius is a wall. The line
+  is the centre line when clear, else the middle of the run of clear lines nearest it, at
+  least CROSSING_INSET_M inside the cells: GridMap.crossing_east / crossing_north, whose
+  detours grid.waypoints inserts.
 - Only the largest component of coverable cells connected through open borders stays
   coverable: pockets the robots cannot reach are no coverage targets.
 - Reward zones of the fine map (pixels) go to the coarse cell holding them, when coverable.
@@ -50,6 +54,10 @@ from scipy import ndimage
 import yaml
 
 MAX_ROBOT_RADIUS_M = 100.0  # m, beyond any robot
+# m, a crossing line off the centre line keeps this far (at most a quarter cell) inside its
+# cells: away from their edges, where odometry noise and the visits' entry margin (0.1 m)
+# would flicker the robot between cells.
+CROSSING_INSET_M = 0.25
 _EPS = 1e-9  # relative slack so that 2.0 / 0.05 counts as exactly 40 pixels
 
 
@@ -106,11 +114,58 @@ def _without_obstacles(free: np.ndarray, speck_pixels: float) -> np.ndarray:
     return speck[labels]
 
 
-def _segments_clear(clear_lines: np.ndarray, centres: np.ndarray) -> np.ndarray:
-    """Return bool [line, k]: pixels centres[k] .. centres[k + 1] of each line are all clear."""
-    blocked = np.zeros((clear_lines.shape[0], clear_lines.shape[1] + 1), dtype=np.int64)
-    np.cumsum(~clear_lines, axis=1, out=blocked[:, 1:])
-    return (blocked[:, centres[1:] + 1] - blocked[:, centres[:-1]]) == 0
+def _blocked_counts(clear: np.ndarray) -> tuple:
+    """Return the running counts of blocked pixels along rows and along columns (cumsums)."""
+    along_rows = np.zeros((clear.shape[0], clear.shape[1] + 1), dtype=np.int64)
+    np.cumsum(~clear, axis=1, out=along_rows[:, 1:])
+    along_cols = np.zeros((clear.shape[0] + 1, clear.shape[1]), dtype=np.int64)
+    np.cumsum(~clear, axis=0, out=along_cols[1:, :])
+    return along_rows, along_cols
+
+
+def _open_borders(counts: tuple, coverable: np.ndarray, rows: np.ndarray,
+                  centre_rows: np.ndarray, centre_cols: np.ndarray, resolution: float,
+                  cell: float, margin: int) -> tuple:
+    """
+    Return (open bool, crossing offset m) of every east border between coverable cells.
+
+    Border (i, j) is open when for some pixel row p of cell row i the robot's axis-aligned
+    legs are clear: along column centre_cols[j] from the centre to row p, along row p to column
+    centre_cols[j + 1], along that column to the centre (the trajectory's Manhattan legs).
+    The centre row itself is taken when clear (offset 0); else the middle of the run of clear
+    rows nearest it, its offset the metres from the centre line.
+    """
+    along_rows, along_cols = counts
+    pairs = np.argwhere(coverable[:, :-1] & coverable[:, 1:])
+    opened = np.zeros((coverable.shape[0], coverable.shape[1] - 1), dtype=bool)
+    offsets = np.zeros(opened.shape)
+    if not len(pairs):
+        return opened, offsets
+    i, j = pairs[:, 0], pairs[:, 1]
+    span = int(np.diff(rows).max())
+    rows_p = rows[i, None] + margin + np.arange(span)[None, :]  # [pair, candidate row]
+    inset = min(CROSSING_INSET_M, 0.25 * cell)
+    line = (rows_p - margin + 0.5) * resolution - (i[:, None] + 0.5) * cell  # m off centre
+    inside = (rows_p < rows[i + 1, None] + margin) & (np.abs(line) <= 0.5 * cell - inset)
+    rows_p = np.where(inside, rows_p, rows[i, None] + margin)
+    centre = centre_rows[i, None]
+    col_a, col_b = centre_cols[j, None], centre_cols[j + 1, None]
+    low, high = np.minimum(rows_p, centre), np.maximum(rows_p, centre) + 1
+    valid = (inside
+             & (along_rows[rows_p, col_b + 1] - along_rows[rows_p, col_a] == 0)
+             & (along_cols[high, col_a] - along_cols[low, col_a] == 0)
+             & (along_cols[high, col_b] - along_cols[low, col_b] == 0))
+    for k in np.flatnonzero(valid.any(axis=1)).tolist():
+        opened[i[k], j[k]] = True
+        here = int(centre[k, 0] - rows_p[k, 0])
+        if valid[k, here]:
+            continue  # straight from centre to centre
+        # Runs of consecutive clear rows; the middle of the one nearest the centre line.
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], valid[k].astype(np.int8), [0]))))
+        starts, ends = edges[::2], edges[1::2] - 1
+        best = int(np.argmin(np.maximum(starts - here, here - ends)))
+        offsets[i[k], j[k]] = line[k, (starts[best] + ends[best]) // 2]
+    return opened, offsets
 
 
 def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()) -> GridMap:
@@ -143,10 +198,13 @@ def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()
     centre_cols = _centre_pixels(cols, ratio, margin)
     coverable = ((free_count > settings.min_free_fraction * pixel_count)
                  & clear[np.ix_(centre_rows, centre_cols)])
-    open_east = (_segments_clear(clear[centre_rows, :], centre_cols)
-                 & coverable[:, :-1] & coverable[:, 1:])
-    open_north = (_segments_clear(clear[:, centre_cols].T, centre_rows).T
-                  & coverable[:-1, :] & coverable[1:, :])
+    along_rows, along_cols = _blocked_counts(clear)
+    cell = float(settings.cell_size_m)
+    open_east, cross_east = _open_borders((along_rows, along_cols), coverable, rows,
+                                          centre_rows, centre_cols, resolution, cell, margin)
+    open_north, cross_north = _open_borders((along_cols.T, along_rows.T), coverable.T, cols,
+                                            centre_cols, centre_rows, resolution, cell, margin)
+    open_north, cross_north = open_north.T, cross_north.T
     if not coverable.any():
         raise ValueError(f'no {settings.cell_size_m:g} m cell of the map is coverable (none has '
                          f'more than {settings.min_free_fraction:g} of its pixels free with its '
@@ -161,10 +219,13 @@ def coarsen(image: OccupancyImage, settings: CoarsenSettings = CoarsenSettings()
             i = int(np.searchsorted(rows, y, side='right')) - 1
             j = int(np.searchsorted(cols, x, side='right')) - 1
             reward[i, j] = coverable[i, j]
+    open_east &= coverable[:, :-1] & coverable[:, 1:]
+    open_north &= coverable[:-1, :] & coverable[1:, :]
     return GridMap(free_mask=coverable, reward_mask=reward,
                    resolution=float(settings.cell_size_m), origin=tuple(image.origin),
-                   open_east=open_east & coverable[:, :-1] & coverable[:, 1:],
-                   open_north=open_north & coverable[:-1, :] & coverable[1:, :])
+                   open_east=open_east, open_north=open_north,
+                   crossing_east=np.where(open_east, cross_east, 0.0),
+                   crossing_north=np.where(open_north, cross_north, 0.0))
 
 
 def load_coverage_map(yaml_path, settings: CoarsenSettings = CoarsenSettings()) -> GridMap:
@@ -188,7 +249,7 @@ def load_coverage_map(yaml_path, settings: CoarsenSettings = CoarsenSettings()) 
     else:
         grid_map = map_files.grid_of(image, str(yaml_path))
     for array in (grid_map.free_mask, grid_map.reward_mask, grid_map.open_east,
-                  grid_map.open_north):
+                  grid_map.open_north, grid_map.crossing_east, grid_map.crossing_north):
         if array is not None:
             array.flags.writeable = False
     if key[0] is not None:

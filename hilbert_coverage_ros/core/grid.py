@@ -67,6 +67,11 @@ class GridMap:
     # and (row + 1, col). None: every border between two free cells is open.
     open_east: Optional[np.ndarray] = None
     open_north: Optional[np.ndarray] = None
+    # Where a robot crosses each open border (coarsened maps with doors off the cells' centre
+    # lines): float m along the border from the line through the two cells' centres, same
+    # shapes as open_east / open_north; 0 or None: on that line (waypoints).
+    crossing_east: Optional[np.ndarray] = None
+    crossing_north: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         """Refuse a cell geometry whose cell indices would overflow, or misshapen borders."""
@@ -77,10 +82,17 @@ class GridMap:
             check_coordinate(value, f'origin {axis}')
         height, width = np.shape(self.free_mask)
         for name, shape in (('open_east', (height, width - 1)),
-                            ('open_north', (height - 1, width))):
+                            ('open_north', (height - 1, width)),
+                            ('crossing_east', (height, width - 1)),
+                            ('crossing_north', (height - 1, width))):
             value = getattr(self, name)
             if value is not None and np.shape(value) != shape:
                 raise ValueError(f'{name} must have shape {shape}, got {np.shape(value)}')
+        for name in ('crossing_east', 'crossing_north'):
+            value = getattr(self, name)
+            if value is not None and not (np.abs(value) < self.resolution / 2).all():
+                raise ValueError(f'{name} must lie within half a cell of the centre lines '
+                                 f'(+-{self.resolution / 2:g} m)')
 
     @property
     def borders(self) -> 'Borders':
@@ -147,6 +159,41 @@ def cell_to_point(cells: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> np
     """Map-frame centres, (N, 2) float64 metres, of integer cells given as (N, 2) (x, y)."""
     cells = np.asarray(cells)
     return (cells.astype(np.float64) + 0.5) * float(resolution) + np.asarray(origin, np.float64)
+
+
+def waypoints(grid_map: GridMap, cells) -> np.ndarray:
+    """
+    Return the map-frame points (M, 2) a robot drives through along cells (N, 2) (x, y).
+
+    The cells' centres; between two 4-neighbours whose border is crossed off their centre line
+    (GridMap.crossing_east / crossing_north: a door the line misses) both centres moved onto
+    the crossing line too, so that the axis-aligned legs go sideways in the first cell, across
+    through the door, and back in the second.
+    """
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    centres = cell_to_point(cells, grid_map.resolution, grid_map.origin)
+    if grid_map.crossing_east is None and grid_map.crossing_north is None:
+        return centres
+    points = [centres[:1]]
+    for (x0, y0), (x1, y1), start, end in zip(cells[:-1].tolist(), cells[1:].tolist(),
+                                              centres[:-1], centres[1:], strict=True):
+        offset = _crossing_offset(grid_map, (x0, y0), (x1, y1))
+        if offset:
+            shift = np.array([0.0, offset] if y0 == y1 else [offset, 0.0])
+            points.append(np.stack([start + shift, end + shift]))
+        points.append(end[None, :])
+    return np.concatenate(points)
+
+
+def _crossing_offset(grid_map: GridMap, a: tuple, b: tuple) -> float:
+    """Return how far off the centre line the border between cells a and b is crossed (m)."""
+    if abs(b[0] - a[0]) + abs(b[1] - a[1]) != 1:
+        return 0.0
+    x, y = min(a[0], b[0]), min(a[1], b[1])
+    offsets = grid_map.crossing_east if a[1] == b[1] else grid_map.crossing_north
+    if offsets is None or not (0 <= y < offsets.shape[0] and 0 <= x < offsets.shape[1]):
+        return 0.0
+    return float(offsets[y, x])
 
 
 def point_to_cell(points: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> np.ndarray:

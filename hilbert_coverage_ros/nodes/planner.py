@@ -277,7 +277,7 @@ class PlannerNode:
             logger.info(f'completion guarantee: the policy found no new cell, BFS route to the '
                         f'nearest unvisited cell ({update.bfs_detours} in this plan, '
                         f'{self.planner.bfs_detours} so far)')
-        points = grid.cell_to_point(update.cells, self.map.resolution, self.map.origin)
+        points = grid.waypoints(self.map, update.cells)
         if self.stopped and np.hypot(*(points[0] - self.position)) > self.params.settle_radius_m:
             # Held off its cell centre (the bridge keeps robots apart): start where it stands,
             # or the bridge would refuse a trajectory that begins away from the robot.

@@ -31,6 +31,7 @@ map's open borders only (`GridMap.borders`: a wall between two free cells parts 
 """
 
 from collections.abc import Sequence
+import dataclasses
 
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import GridMap
@@ -115,6 +116,5 @@ def coverable_map(grid_map: GridMap, zones: Sequence[KeepOutZone]) -> GridMap:
     if not coverable.any():
         raise ValueError(f'keep_out_zones leave no free cell of the '
                          f'{grid_map.width}x{grid_map.height} map to cover')
-    return GridMap(free_mask=coverable, reward_mask=grid_map.reward_mask & coverable,
-                   resolution=grid_map.resolution, origin=grid_map.origin,
-                   open_east=grid_map.open_east, open_north=grid_map.open_north)
+    return dataclasses.replace(grid_map, free_mask=coverable,
+                               reward_mask=grid_map.reward_mask & coverable)
