@@ -71,7 +71,8 @@ def wall_with_door(door_width, door_middle_y, resolution=0.05, thickness=0.1):
     (1.0, 1.0, True),  # wide, on the centre line y = 1 m
     (1.2, 1.15, True),  # 0.15 m off the line: 0.45 m from the nearer jamb, still on it
     (1.0, 1.5, True),  # wide, but the centre line runs along its jamb: crossed off the line
-    (0.8, 0.6, True),  # off the line, its clear band 0.55-0.65 m a pixel or two wide
+    (0.8, 0.7, True),  # off the line, its clear band 0.65-0.75 m a pixel or two wide
+    (1.0, 0.3, False),  # its clear band 0.15-0.45 m: too close to robots in the cell below
     (0.6, 1.0, False),  # narrower than 2 x 0.35 m: a wall
     (0.6, 1.5, False),  # the same off the line
     (0.0, 1.0, False),  # no door
@@ -98,9 +99,20 @@ def test_a_door_opens_the_border_only_when_the_robot_passes_it_clear_of_its_jamb
             [centre, centre + [0, crossing - 1], centre + [2, crossing - 1], centre + [2, 0]]))
 
 
+def test_a_crossing_line_keeps_clear_of_robots_parked_in_the_cells_beside_it():
+    from hilbert_coverage_ros.robots.keep_apart import MIN_SEPARATION_M
+
+    assert coarsen.CROSSING_CLEARANCE_M > MIN_SEPARATION_M
+    reach = 2.0 - coarsen.CROSSING_CLEARANCE_M  # m off the centre line, 2 m cells
+    near = coarsen.coarsen(wall_with_door(0.8, 1.0 + reach - 0.05).image())
+    assert near.borders.east.all() and abs(near.crossing_east[0, 0]) <= reach
+    far = coarsen.coarsen(wall_with_door(0.8, 1.0 + reach + 0.4).image())  # band beyond reach
+    assert not far.borders.east.any()
+
+
 def test_a_door_is_crossed_at_the_middle_of_its_clear_band():
-    grid = coarsen.coarsen(wall_with_door(1.2, 1.4, 0.02).image())  # clear at 1.15-1.65 m
-    assert 1.0 + grid.crossing_east[0, 0] == pytest.approx(1.4, abs=0.03)
+    grid = coarsen.coarsen(wall_with_door(1.0, 1.2, 0.02).image())  # clear at 1.05-1.35 m
+    assert 1.0 + grid.crossing_east[0, 0] == pytest.approx(1.2, abs=0.03)
 
 
 def test_a_thin_wall_closes_the_border_between_two_free_cells():
@@ -146,10 +158,10 @@ def test_a_speck_of_noise_blocks_nothing_but_a_post_is_driven_round():
     assert grid.borders.east.all() and grid.crossing_east[0, 0] == 0.0
     nav2_rule = CoarsenSettings(speck_area_m2=0.0)
     detour = coarsen.coarsen(speck.image(), nav2_rule).crossing_east[0, 0]
-    assert abs(detour) >= 0.05 + 0.35  # nav2's rule: the speck is a post
+    assert abs(detour) >= 0.05 + 0.35 - 0.05  # nav2's rule: the speck is a post (+- a pixel)
     post = Drawing(4.0, 2.0).box(1.9, 0.9, 2.1, 1.1)  # 0.2 m x 0.2 m: an obstacle
-    grid = coarsen.coarsen(post.image())
-    assert grid.borders.east.all() and abs(grid.crossing_east[0, 0]) >= 0.1 + 0.35
+    # Driven round 0.45 m off the line or more: too near robots in the cells beside.
+    assert not coarsen.coarsen(post.image()).borders.east.any()
     wall = Drawing(4.0, 2.0).box(1.9, 0.0, 2.1, 1.6)  # 0.4 m free at the top: too narrow
     assert not coarsen.coarsen(wall.image()).borders.east.any()
 
@@ -255,7 +267,7 @@ def test_a_robot_passes_a_door_off_the_centre_line_through_the_door(tmp_path):
 
     drawing = Drawing(4.0, 4.0, origin=(0.0, 0.0))
     drawing.box(1.95, 0.0, 2.05, 4.0)  # a wall between the west and east columns of cells
-    drawing.box(1.9, 1.2, 2.1, 2.4, 'free')  # its door, off both rows' centre lines (1 m, 3 m)
+    drawing.box(1.9, 0.9, 2.1, 1.9, 'free')  # its door, off both rows' centre lines (1 m, 3 m)
     map_files.save_occupancy(drawing.image(), tmp_path / 'plan.yaml')
     grid = load_coverage_map(tmp_path / 'plan.yaml')
     assert grid.free_mask.all() and grid.borders.east.any()
@@ -268,4 +280,4 @@ def test_a_robot_passes_a_door_off_the_centre_line_through_the_door(tmp_path):
     track = np.array(observer.tracks[0].xy)
     over_the_wall = track[np.abs(track[:, 0] - 2.0) < 0.15]
     assert len(over_the_wall) > 0  # it went from one column to the other, through the door
-    assert ((over_the_wall[:, 1] > 1.2 + 0.25) & (over_the_wall[:, 1] < 2.4 - 0.25)).all()
+    assert ((over_the_wall[:, 1] > 0.9 + 0.25) & (over_the_wall[:, 1] < 1.9 - 0.25)).all()

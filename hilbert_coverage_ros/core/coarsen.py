@@ -34,8 +34,9 @@ The rules (docs/design.md, "Floor plans"):
   through a door, across the border on it and back to the second centre. It never comes
   within its radius of a wall, so a door narrower than twice the radius is a wall. The line
   is the centre line when clear, else the middle of the run of clear lines nearest it, at
-  least CROSSING_INSET_M inside the cells: GridMap.crossing_east / crossing_north, whose
-  detours grid.waypoints inserts.
+  least CROSSING_INSET_M inside the cells and CROSSING_CLEARANCE_M from the centres of the
+  cells beside them: GridMap.crossing_east / crossing_north, whose detours grid.waypoints
+  inserts.
 - Only the largest component of coverable cells connected through open borders stays
   coverable: pockets the robots cannot reach are no coverage targets.
 - Reward zones of the fine map (pixels) go to the coarse cell holding them, when coverable.
@@ -58,6 +59,10 @@ MAX_ROBOT_RADIUS_M = 100.0  # m, beyond any robot
 # cells: away from their edges, where odometry noise and the visits' entry margin (0.1 m)
 # would flicker the robot between cells.
 CROSSING_INSET_M = 0.25
+# m, a crossing line keeps farther than this from the centres of the cells beside the two it
+# joins, where another robot may stand: more than the bridges' default separation (1.5 m,
+# robots.keep_apart.MIN_SEPARATION_M), so that a detour never holds a robot behind a parked one.
+CROSSING_CLEARANCE_M = 1.6
 _EPS = 1e-9  # relative slack so that 2.0 / 0.05 counts as exactly 40 pixels
 
 
@@ -116,9 +121,9 @@ def _without_obstacles(free: np.ndarray, speck_pixels: float) -> np.ndarray:
 
 def _blocked_counts(clear: np.ndarray) -> tuple:
     """Return the running counts of blocked pixels along rows and along columns (cumsums)."""
-    along_rows = np.zeros((clear.shape[0], clear.shape[1] + 1), dtype=np.int64)
+    along_rows = np.zeros((clear.shape[0], clear.shape[1] + 1), dtype=np.int32)
     np.cumsum(~clear, axis=1, out=along_rows[:, 1:])
-    along_cols = np.zeros((clear.shape[0] + 1, clear.shape[1]), dtype=np.int64)
+    along_cols = np.zeros((clear.shape[0] + 1, clear.shape[1]), dtype=np.int32)
     np.cumsum(~clear, axis=0, out=along_cols[1:, :])
     return along_rows, along_cols
 
@@ -144,11 +149,11 @@ def _open_borders(counts: tuple, coverable: np.ndarray, rows: np.ndarray,
     i, j = pairs[:, 0], pairs[:, 1]
     span = int(np.diff(rows).max())
     rows_p = rows[i, None] + margin + np.arange(span)[None, :]  # [pair, candidate row]
-    inset = min(CROSSING_INSET_M, 0.25 * cell)
+    reach = min(0.5 * cell - min(CROSSING_INSET_M, 0.25 * cell), cell - CROSSING_CLEARANCE_M)
     line = (rows_p - margin + 0.5) * resolution - (i[:, None] + 0.5) * cell  # m off centre
-    inside = (rows_p < rows[i + 1, None] + margin) & (np.abs(line) <= 0.5 * cell - inset)
-    rows_p = np.where(inside, rows_p, rows[i, None] + margin)
     centre = centre_rows[i, None]
+    inside = (rows_p < rows[i + 1, None] + margin) & ((np.abs(line) <= reach) | (rows_p == centre))
+    rows_p = np.where(inside, rows_p, rows[i, None] + margin)
     col_a, col_b = centre_cols[j, None], centre_cols[j + 1, None]
     low, high = np.minimum(rows_p, centre), np.maximum(rows_p, centre) + 1
     valid = (inside
