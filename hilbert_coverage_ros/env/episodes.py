@@ -26,6 +26,14 @@ Agents start along the Hilbert order, the horizon is ceil(2 F / N), episodes end
 covered, and the reward is unshaped (every method is scored on the same task reward).
 Metrics come from the final visit grids through `metrics`.
 
+Protocols (`PROTOCOLS`, ``rl.evaluate --protocol``): ``ours`` is the above, horizon ceil(2 F / N)
+of each map's F free cells. ``paper`` is the one that puts our results beside the paper's
+Tables I and II: horizon ceil(2 W H / N), twice the ideal makespan of the whole W x H grid with
+its obstacles (the paper counts no free cells), the same on every map of a size; everything else
+(visits as entries, stays adding none; means over the held-out episodes of each episode's ratio)
+is the same as ``ours``. docs/results.md ("Like-for-like with the paper") has the measurements
+behind that choice.
+
 Robots that fail (``failures=K``, `draw_failures`): K agents of each episode stop for good, each
 at a step drawn from the episode's map seed. A failed Spot stays where it fell: its agent keeps
 its cell (the others cannot enter it) and never moves again. The team is not told by a flag but
@@ -48,6 +56,14 @@ from hilbert_coverage_ros.env.config import generated_map
 from hilbert_coverage_ros.planners.base import Baseline
 import numpy as np
 
+PROTOCOLS = {
+    'ours': 'horizon ceil(2 F / N) steps (F free cells of the map, N agents), ending early when '
+            'covered; redundancy = entries / unique cells visited; mean over the held-out '
+            'episodes',
+    'paper': 'horizon ceil(2 W H / N) steps (W x H the whole grid, obstacles included, N agents), '
+             'ending early when covered; redundancy = entries / unique cells visited; mean over '
+             'the held-out episodes',
+}
 HELD_OUT_SEED_OFFSET = 1000  # map k of an evaluation with seed S uses seed S + 1000 + k
 FAILURE_STREAM = 0xFA11  # the failure draw of map seed M is seeded (M, FAILURE_STREAM)
 LOST_AFTER_STEPS = 1  # a failed robot's missing report: the monitor reports it one step later
@@ -59,11 +75,33 @@ RESULT_KEYS = ('method', 'agents', 'grid', 'episodes', 'coverage_ratio', 'covera
 TeamController = Union[Baseline, Callable[[np.ndarray], np.ndarray]]
 
 
-def evaluation_config(grid: int, agents: int, base: Optional[EnvConfig] = None) -> EnvConfig:
-    """Return the evaluation EnvConfig: `base` (default EnvConfig()) with the protocol's fields."""
+def check_protocol(protocol: str) -> str:
+    """Return `protocol` if it is one of `PROTOCOLS`, else raise ValueError."""
+    if protocol not in PROTOCOLS:
+        raise ValueError(f'protocol must be one of {", ".join(PROTOCOLS)}, got {protocol!r}')
+    return protocol
+
+
+def paper_horizon(width: int, height: int, agents: int) -> int:
+    """Return the ``paper`` protocol's horizon: ceil(2 W H / N) steps, obstacles counted."""
+    return -(-2 * int(width) * int(height) // int(agents))
+
+
+def evaluation_config(grid: int, agents: int, base: Optional[EnvConfig] = None,
+                      protocol: str = 'ours', height: Optional[int] = None) -> EnvConfig:
+    """
+    Return the evaluation EnvConfig: `base` (default EnvConfig()) with the protocol's fields.
+
+    The map is `grid` wide and `height` (default `grid`) high. Under ``ours`` the horizon is
+    left to the core's per-map rule ceil(2 F / N) (``horizon=0``), under ``paper`` it is fixed
+    at `paper_horizon`.
+    """
     base = base or EnvConfig()
-    return base.replace(width=int(grid), height=int(grid), num_agents=int(agents),
-                        start='hilbert', horizon=0, auto_reset=False, hilbert_shaping=False)
+    height = int(grid) if height is None else int(height)
+    horizon = 0 if check_protocol(protocol) == 'ours' else paper_horizon(grid, height, agents)
+    return base.replace(width=int(grid), height=height, num_agents=int(agents),
+                        start='hilbert', horizon=horizon, auto_reset=False,
+                        hilbert_shaping=False)
 
 
 def evaluation_maps(grid: int, episodes: int, seed: int, config: Optional[EnvConfig] = None
@@ -185,10 +223,12 @@ def _std(values: np.ndarray) -> float:
     return float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
 
 
-def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int) -> dict:
+def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int,
+              protocol: str = 'ours') -> dict:
     """Return the docs/design.md result dict (means over episodes, sample std) plus extras."""
     result = {'method': method, 'agents': int(agents), 'grid': int(grid),
-              'episodes': int(len(episodes['coverage_ratio']))}
+              'episodes': int(len(episodes['coverage_ratio'])),
+              'protocol': check_protocol(protocol)}
     for key in ('coverage_ratio', 'redundancy', 'coverage_time', 'reward',
                 'revisits_per_unique_cell', 'steps'):
         result[key] = float(np.mean(episodes[key]))
@@ -202,14 +242,15 @@ def summarise(method: str, grid: int, agents: int, episodes: dict, seed: int) ->
 
 
 def evaluate(controller: TeamController, method: str, grid: int, agents: int, episodes: int,
-             seed: int, base: Optional[EnvConfig] = None, failures: int = 0) -> dict:
+             seed: int, base: Optional[EnvConfig] = None, failures: int = 0,
+             protocol: str = 'ours') -> dict:
     """
     Evaluate `controller` on the held-out maps of (grid, agents); return the result dict.
 
     With `failures` K > 0, K robots of each episode fail (`draw_failures`); the result then
-    also holds ``failures`` (K).
+    also holds ``failures`` (K). `protocol` is one of `PROTOCOLS` (the module docstring).
     """
-    config = evaluation_config(grid, agents, base)
+    config = evaluation_config(grid, agents, base, protocol)
     maps = evaluation_maps(grid, episodes, seed, config)
     plan = None
     if failures:
@@ -217,7 +258,7 @@ def evaluate(controller: TeamController, method: str, grid: int, agents: int, ep
         plan = draw_failures([int(np.count_nonzero(m.free_mask)) for m in maps], agents,
                              failures, seeds)
     result = summarise(method, grid, agents,
-                       run_episodes(controller, config, maps, failures=plan), seed)
+                       run_episodes(controller, config, maps, failures=plan), seed, protocol)
     if failures:
         result['failures'] = int(failures)
     return result
@@ -225,7 +266,7 @@ def evaluate(controller: TeamController, method: str, grid: int, agents: int, ep
 
 def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, agents: int,
                     episodes: int, seed: int, base: Optional[EnvConfig] = None,
-                    failures: int = 0) -> dict:
+                    failures: int = 0, protocol: str = 'ours') -> dict:
     """
     Evaluate `controller` K times on one fixed map, the seeds varying the starts (`map_starts`).
 
@@ -234,7 +275,7 @@ def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, 
     drawn from the start seeds as `evaluate` draws them from the map seeds.
     """
     height, width = np.shape(grid_map.free_mask)
-    config = evaluation_config(width, agents, base).replace(height=height)
+    config = evaluation_config(width, agents, base, protocol, height=height)
     starts = map_starts(grid_map, agents, episodes, seed)
     maps = [grid_map] * len(starts)
     plan = None
@@ -243,7 +284,8 @@ def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, 
         plan = draw_failures([int(np.count_nonzero(grid_map.free_mask))] * len(maps), agents,
                              failures, seeds)
     result = summarise(method, max(height, width), agents,
-                       run_episodes(controller, config, maps, starts=starts, failures=plan), seed)
+                       run_episodes(controller, config, maps, starts=starts, failures=plan), seed,
+                       protocol)
     result['start_seeds'] = result.pop('map_seeds')
     result['map_shape'] = [int(height), int(width)]
     if failures:

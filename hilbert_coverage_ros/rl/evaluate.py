@@ -27,6 +27,12 @@ held-out floor plans of rooms, corridors, doors and halls (`core.structured_maps
 seed+1000+k. ``--map YAML`` (repeatable, instead of ``--grid``) evaluates on a fixed nav2 map,
 coarsened to ``--cell-size`` cells (`rl.map_sources`); there episode k's starts are drawn with seed
 seed+1000+k (`env.episodes.evaluate_on_map`).
+
+Protocol: ``--protocol ours`` (default) is docs/design.md's evaluation episode, horizon
+ceil(2F/N) of each map's F free cells; ``--protocol paper`` the horizon ceil(2WH/N) of the
+whole W x H grid, obstacles included, that puts the results beside the paper's Tables I and II
+(`env.episodes.PROTOCOLS`; why, docs/results.md). The keys stay the same; each result gains
+``protocol`` (its name) and the document ``protocol`` ({"name", "description"}).
 """
 
 import argparse
@@ -39,7 +45,8 @@ from typing import Optional
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core.structured_maps import MAP_KINDS
 from hilbert_coverage_ros.env.config import EnvConfig
-from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map, markdown_table
+from hilbert_coverage_ros.env.episodes import evaluate, evaluate_on_map, markdown_table, \
+    PROTOCOLS
 from hilbert_coverage_ros.planners.registry import BASELINES, make_baseline
 from hilbert_coverage_ros.rl.map_sources import CELL_SIZE_M, load_floor_plan
 
@@ -61,7 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog='python -m hilbert_coverage_ros.rl.evaluate',
         description='Evaluate policies and baselines on held-out maps: K episodes per '
-                    '(method, grid, agents) on maps seeded seed+1000+k, horizon ceil(2F/N).')
+                    '(method, grid, agents) on maps seeded seed+1000+k, horizon ceil(2F/N) '
+                    '(--protocol ours) or ceil(2WH/N) (--protocol paper).')
     parser.add_argument('--policy', nargs='+', default=[], metavar='NAME|PATH',
                         help='policy names in policies/ or paths to <name>.json/.safetensors')
     parser.add_argument('--baseline', nargs='+', default=[], metavar='NAME',
@@ -90,6 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--failures', type=int, default=0, metavar='K',
                         help='K robots of each episode stop for good at a random step, drawn '
                              'from the map seed; the survivors take over (env.episodes); '
+                             'default %(default)s')
+    parser.add_argument('--protocol', choices=list(PROTOCOLS), default='ours',
+                        help='ours: horizon ceil(2F/N), F free cells; paper: ceil(2WH/N), the '
+                             'whole W x H grid, beside the paper Tables I/II (docs/results.md); '
                              'default %(default)s')
     parser.add_argument('--runs', action='append', default=[], metavar='LABEL=GLOB',
                         help='training log dirs (eval.csv) for the T_conv table, e.g. '
@@ -176,12 +188,13 @@ def run(args: argparse.Namespace) -> dict:
                 start = time.perf_counter()
                 if isinstance(grid, int):
                     result = evaluate(make_actor(), method, grid, agents, args.episodes,
-                                      args.seed, base=config, failures=args.failures)
+                                      args.seed, base=config, failures=args.failures,
+                                      protocol=args.protocol)
                     result['maps'] = args.maps
                 else:
                     result = evaluate_on_map(make_actor(), method, grid[1], agents,
                                              args.episodes, args.seed, base=config,
-                                             failures=args.failures)
+                                             failures=args.failures, protocol=args.protocol)
                     result['map'] = grid[0]
                 result['wall_time_s'] = time.perf_counter() - start
                 results.append(result)
@@ -191,7 +204,8 @@ def run(args: argparse.Namespace) -> dict:
                       f'redundancy {result["redundancy"]:.3f}±{result["redundancy_std"]:.3f} '
                       f'time {result["coverage_time"]:.1f} ({result["wall_time_s"]:.1f} s)',
                       flush=True)
-    return {'results': results}
+    return {'results': results,
+            'protocol': {'name': args.protocol, 'description': PROTOCOLS[args.protocol]}}
 
 
 def add_reports(document: dict, args: argparse.Namespace) -> str:
