@@ -56,7 +56,7 @@ def test_a_team_that_never_covers_runs_to_the_protocols_horizon(protocol):
 
 
 def _corridors() -> GridMap:
-    """A 6 x 4 map: free rows 0 and 2 (x 0..5), obstacles in rows 1 and 3."""
+    """Return a 6 x 4 map: free rows 0 and 2 (x 0..5), obstacles in rows 1 and 3."""
     free = np.zeros((4, 6), dtype=bool)
     free[[0, 2], :] = True
     return GridMap(free_mask=free, reward_mask=np.zeros_like(free))
