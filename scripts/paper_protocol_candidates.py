@@ -22,7 +22,9 @@ horizons ceil(c F / N), ceil(2 W H / N) and fixed step counts; redundancy as ent
 cell (ours), as every agent-step per unique cell (stays counted) and per agent (each agent's
 entries over its own unique cells, averaged over agents). A snapshot at a horizon is the state
 after that many steps (or at the end of an episode that covered everything earlier), so its
-``c2`` entries-redundancy is `rl.evaluate`'s own.
+``c2`` entries-redundancy is `rl.evaluate`'s own. It prints the Markdown table of
+coverage x redundancy per candidate beside the paper's; ``--render OUT`` prints that of an
+earlier OUT.
 """
 
 import argparse
@@ -109,15 +111,48 @@ def summary(name: str, agents: int, snaps: dict) -> dict:
     return out
 
 
+COUNTS = (('redundancy', 'entries'), ('redundancy_with_stays', 'agent-steps'),
+          ('redundancy_per_agent', 'per agent'))
+
+
+def markdown(results: dict) -> str:
+    """Return coverage x redundancy per candidate and cell beside the paper's, and the error."""
+    names = [n for n in PAPER if f'{n}/4' in results]
+    cells = [(n, a) for n in names for a in TEAMS]
+    head = ' | '.join(f'{n} {a}' for n, a in cells)
+    lines = [f'| horizon | visits | {head} | mean abs. error DQN+PPO (max) | H-variants |',
+             '|---|---|' + '---|' * (len(cells) + 2)]
+    paper = [results[f'{n}/{a}']['paper']['product'] for n, a in cells]
+    lines.append('| paper | | ' + ' | '.join(f'{p:.2f}' for p in paper) + ' | | |')
+    for key in results[f'{names[0]}/4']:
+        for count, label in COUNTS:
+            if key == 'paper' or (count != 'redundancy' and key not in ('c2', 'grid2')):
+                continue
+            ours = [results[f'{n}/{a}'][key]['product_' + count] for n, a in cells]
+            err = {kind: [abs(o - p) for (n, _), o, p in zip(cells, ours, paper, strict=True)
+                          if (n in ('dqn', 'ppo')) == (kind == 'base')]
+                   for kind in ('base', 'h')}
+            lines.append(f'| {key} | {label} | ' + ' | '.join(f'{o:.2f}' for o in ours)
+                         + f' | {np.mean(err["base"]):.2f} ({max(err["base"]):.2f}) '
+                         f'| {np.mean(err["h"]):.2f} |')
+    return '\n'.join(lines) + '\n'
+
+
 def main() -> None:
     """Run the CLI."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[1])
-    parser.add_argument('--policy', nargs='+', required=True)
+    parser.add_argument('--render', type=Path, help='print the table of this JSON and exit')
+    parser.add_argument('--policy', nargs='+')
     parser.add_argument('--grid', type=int, default=64)
     parser.add_argument('--episodes', type=int, default=5)
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--json', type=Path, required=True)
+    parser.add_argument('--json', type=Path)
     args = parser.parse_args()
+    if args.render:
+        print(markdown(json.loads(args.render.read_text())['results']), end='')
+        return
+    if not args.policy or not args.json:
+        parser.error('give --policy and --json (or --render)')
     results = {}
     for name in args.policy:
         for agents in TEAMS:
@@ -126,6 +161,7 @@ def main() -> None:
             print(name, agents, flush=True)
     args.json.write_text(json.dumps({'grid': args.grid, 'episodes': args.episodes,
                                      'seed': args.seed, 'results': results}, indent=1) + '\n')
+    print(markdown(results), end='')
 
 
 if __name__ == '__main__':
