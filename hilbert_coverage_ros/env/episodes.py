@@ -272,7 +272,8 @@ def evaluate_on_map(controller: TeamController, method: str, grid_map: GridMap, 
 
     The result dict has the keys of `evaluate`, ``grid`` the map's larger side, plus
     ``map_shape`` [rows, cols] and ``start_seeds`` in place of ``map_seeds``; failures are
-    drawn from the start seeds as `evaluate` draws them from the map seeds.
+    drawn from the start seeds as `evaluate` draws them from the map seeds. Under ``paper`` the
+    horizon counts the map's own W x H cells.
     """
     height, width = np.shape(grid_map.free_mask)
     config = evaluation_config(width, agents, base, protocol, height=height)
