@@ -62,6 +62,12 @@ def test_tables_and_plots(tmp_path, capsys):
         assert (tmp_path / 'img' / name).stat().st_size > 1000
     assert main(['tables', '--json', str(tmp_path / 'missing.json')]) == 2
     assert 'rl.report: error' in capsys.readouterr().err
+    paper = tmp_path / 'paper.json'
+    paper.write_text(json.dumps({'results': [dict(r, protocol='paper') for r in results]}))
+    assert main(['tables', '--json', str(paper)]) == 0
+    capsys.readouterr()
+    assert main(['tables', '--json', str(path), str(paper)]) == 2  # ours (no key) and paper
+    assert 'mix evaluation protocols' in capsys.readouterr().err
 
 
 def test_seeds_summary_and_comparison(tmp_path, capsys):

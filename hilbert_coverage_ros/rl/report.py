@@ -123,13 +123,21 @@ def tconv_markdown(rows: list) -> str:
 
 
 def load_results(paths: list) -> list:
-    """Concatenate the ``results`` of several rl.evaluate JSON files."""
+    """
+    Concatenate the ``results`` of several rl.evaluate JSON files.
+
+    ValueError when they were taken under different evaluation protocols (`--protocol`; a file
+    from before the flag is `ours`): their cells would not compare.
+    """
     results = []
     for p in paths:
         document = json.loads(Path(p).read_text(encoding='utf-8'))
         if 'results' not in document:
             raise ValueError(f'{p}: no "results" list (not an rl.evaluate --json file)')
         results.extend(document['results'])
+    protocols = sorted({str(r.get('protocol', 'ours')) for r in results})
+    if len(protocols) > 1:
+        raise ValueError(f'the files mix evaluation protocols {protocols}: report each apart')
     return results
 
 
