@@ -19,6 +19,7 @@ Also fixes the coverage-map encoding that the monitor publishes and the planner 
 """
 
 from dataclasses import dataclass
+import math
 
 from hilbert_coverage_ros.core import metrics
 from hilbert_coverage_ros.core import visits
@@ -126,8 +127,8 @@ class CoverageTracker:
         staying adds nothing. Cells off the map or on obstacles count no visit, but leaving them
         into a free cell does.
         """
-        key = visits.cell_keys(np.array([[int(cell[0]), int(cell[1])]]), self.free_mask)
-        return self._count(robot, key, None, time_s)
+        key = visits.cell_key(int(cell[0]), int(cell[1]), self.free_mask)
+        return self._count(robot, key, True, time_s)
 
     def observe_position(self, robot: int, x: float, y: float, time_s: float) -> bool:
         """
@@ -136,19 +137,22 @@ class CoverageTracker:
         As `observe`, but a change of cell counts only once the robot is inside the new cell by
         the entry margin (core.visits.point_keys); until then it stays in the cell it was in.
         """
-        key, inside = visits.point_keys(np.array([[x, y]], dtype=np.float64), self.free_mask,
-                                        self.resolution, self.origin, self.entry_margin_m)
+        key, inside = visits.point_key(float(x), float(y), self.free_mask, self.resolution,
+                                       self.origin, self.entry_margin_m)
         return self._count(robot, key, inside, time_s)
 
-    def _count(self, robot: int, key: np.ndarray, inside, time_s: float) -> bool:
+    def _count(self, robot: int, key: int, inside: bool, time_s: float) -> bool:
         if not 0 <= robot < self.counter.robots:
             raise ValueError(f'robot {robot} is not one of 0..{self.counter.robots - 1}')
-        if not np.isfinite(time_s):
+        if not math.isfinite(time_s):
             raise ValueError(f'time_s must be finite, got {time_s}')
-        if np.isnan(self.start_time_s):
+        if math.isnan(self.start_time_s):
             self.start_time_s = float(time_s)
-        entering, self.last_key[robot] = visits.entries(key, self.last_key[robot], inside)
-        return bool(self.counter.enter(key[entering], float(time_s), robot).any())
+        entering, held = visits.entry(key, int(self.last_key[robot]), inside)
+        self.last_key[robot] = held
+        if not entering:
+            return False
+        return bool(self.counter.enter(np.array([key]), float(time_s), robot)[0])
 
     def stats(self) -> CoverageStats:
         """Compute the coverage figures now (metrics.py formulas; 0.0 where they are undefined)."""

@@ -15,6 +15,7 @@
 """Grid maps: shared cell conventions, cell <-> metric transforms, generation and BFS."""
 
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 import numpy as np
@@ -162,6 +163,22 @@ def point_to_cell(points: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> n
     with np.errstate(over='ignore'):  # an overflow to inf saturates like any far point
         cells = np.floor((points - np.asarray(origin, np.float64)) / float(resolution))
     return np.clip(cells, -_MAX_CELL_INDEX, _MAX_CELL_INDEX).astype(np.int64)
+
+
+def point_cell(x: float, y: float, resolution: float, origin=(0.0, 0.0)) -> tuple[int, int]:
+    """
+    The cell (x, y) of one map-frame point: `point_to_cell` in scalars, for per-message use.
+
+    Same saturation far away, same ValueError on a non-finite point.
+    """
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ValueError(f'points must be finite, got {y if math.isfinite(x) else x!r}')
+    res, ox, oy = float(resolution), float(origin[0]), float(origin[1])
+    qx, qy = (x - ox) / res, (y - oy) / res
+    if abs(qx) > _MAX_CELL_INDEX or abs(qy) > _MAX_CELL_INDEX:  # inf included
+        qx = min(max(qx, -_MAX_CELL_INDEX), _MAX_CELL_INDEX)
+        qy = min(max(qy, -_MAX_CELL_INDEX), _MAX_CELL_INDEX)
+    return math.floor(qx), math.floor(qy)
 
 
 def free_components(free_mask: np.ndarray, borders: Optional[Borders] = None) -> tuple:

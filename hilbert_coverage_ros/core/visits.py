@@ -65,6 +65,14 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
     return np.where(inside & free.ravel()[flat], flat, NO_CELL)
 
 
+def cell_key(x: int, y: int, free_mask: np.ndarray) -> int:
+    """The flat key of one cell (x, y): `cell_keys` in scalars, NO_CELL off the map or blocked."""
+    height, width = free_mask.shape
+    if 0 <= x < width and 0 <= y < height and free_mask[y, x]:
+        return y * width + x
+    return NO_CELL
+
+
 def entry_margin(entry_margin_m: float, resolution: float) -> float:
     """Return the margin that applies in cells of `resolution` m; ValueError on a bad margin."""
     margin = float(entry_margin_m)
@@ -93,6 +101,25 @@ def point_keys(xy: np.ndarray, free_mask: np.ndarray, resolution: float, origin=
     low = xy - (cells * float(resolution) + np.asarray(origin, dtype=np.float64))
     depth = np.minimum(low, float(resolution) - low).min(axis=1)
     return keys, depth >= margin
+
+
+def point_key(x: float, y: float, free_mask: np.ndarray, resolution: float,
+              origin=(0.0, 0.0), entry_margin_m: float = 0.0) -> tuple[int, bool]:
+    """`point_keys` of one map-frame point (x, y) m, in scalars: (key, inside by the margin)."""
+    margin = entry_margin(entry_margin_m, resolution)
+    cx, cy = grid.point_cell(x, y, resolution, origin)
+    key = cell_key(cx, cy, free_mask)
+    if margin == 0.0:
+        return key, True
+    res = float(resolution)
+    low_x, low_y = x - (cx * res + float(origin[0])), y - (cy * res + float(origin[1]))
+    return key, min(low_x, res - low_x, low_y, res - low_y) >= margin
+
+
+def entry(key: int, last_key: int = NO_CELL, inside: bool = True) -> tuple[bool, int]:
+    """`entries` of one sample: (whether it enters a cell, the key the robot is held in)."""
+    held = key if inside else last_key
+    return held != last_key and held >= 0, held
 
 
 def entries(keys: np.ndarray, last_key: int = NO_CELL,

@@ -27,10 +27,13 @@ import numpy as np
 MAX_POINTS = 100_000
 TOL_M = 1e-9  # m, coordinates closer than this are equal
 LINE, ARC, TURN = 0, 1, 2  # kinds of path piece
+_TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(angle):
     """Wrap angles (float or array, radians) into [-pi, pi)."""
+    if isinstance(angle, float):  # one angle (the controllers' case): math, no array
+        return float((angle + math.pi) % _TWO_PI - math.pi)  # Python %: np.mod on floats
     wrapped = np.mod(np.asarray(angle, dtype=np.float64) + np.pi, 2.0 * np.pi) - np.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 

@@ -153,15 +153,16 @@ class PlannerNode:
         check_frame(ODOM_TOPIC, str(msg.header.frame_id), p.odom_frame)
         check_fresh(ODOM_TOPIC, state.stamp_ns, now, p.max_odom_age_s)
         check_position(ODOM_TOPIC, state.x, state.y)
-        cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
-                               self.map, p.settle_radius_m, p.stop_speed_mps)
-        _, inside = visits.point_keys(np.array([[state.x, state.y]]), self.map.free_mask,
-                                      self.map.resolution, self.map.origin, p.entry_margin_m)
-        if not inside[0] and self.planner.cell is not None:
+        speed = float(np.hypot(state.vx, state.vy))
+        cell, settled = locate((state.x, state.y), speed, self.map, p.settle_radius_m,
+                               p.stop_speed_mps)
+        _, inside = visits.point_key(state.x, state.y, self.map.free_mask, self.map.resolution,
+                                     self.map.origin, p.entry_margin_m)
+        if not inside and self.planner.cell is not None:
             cell = self.planner.cell  # near a border: still in its cell (core.visits.entries)
         self.planner.observe_cell(cell, settled)
         self.position = np.array([state.x, state.y])
-        self.stopped = float(np.hypot(state.vx, state.vy)) < p.stop_speed_mps
+        self.stopped = speed < p.stop_speed_mps
         self.publish_plan(now)
 
     def on_swarm_poses(self, msg: Any) -> None:

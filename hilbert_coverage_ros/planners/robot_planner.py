@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import math
 from typing import Optional
 
-from hilbert_coverage_ros.core.grid import Borders, GridMap
+from hilbert_coverage_ros.core.grid import Borders, GridMap, point_cell
 from hilbert_coverage_ros.planners.base import ActionSource
 from hilbert_coverage_ros.planners.rollout import CoverageModel, Plan, roll_out, RollOutState
 from hilbert_coverage_ros.robots.keep_apart import Constraints, yield_route
@@ -109,10 +109,10 @@ def locate(point: np.ndarray, speed_mps: float, grid_map: GridMap, settle_radius
     Settled: within `settle_radius_m` of the cell centre, or moving slower than `stop_speed_mps`
     (so a robot that stopped off-centre, say after a watchdog stop, still gets a new plan).
     """
-    # grid.point_to_cell / cell_to_point for one point, in scalars: this runs on every odometry.
+    # In scalars (grid.point_cell): this runs on every odometry.
     res, (ox, oy) = float(grid_map.resolution), grid_map.origin
     x, y = float(point[0]), float(point[1])
-    cx, cy = math.floor((x - ox) / res), math.floor((y - oy) / res)
+    cx, cy = point_cell(x, y, res, grid_map.origin)
     near = math.hypot(x - ((cx + 0.5) * res + ox), y - ((cy + 0.5) * res + oy)) <= settle_radius_m
     return np.array([cx, cy], dtype=np.int64), bool(near or abs(speed_mps) < stop_speed_mps)
 

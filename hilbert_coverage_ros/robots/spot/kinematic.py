@@ -22,6 +22,7 @@ stops in front of them, as Spot's own no-go regions do. The caller drives it wit
 (50 Hz by default): no wall clock, no threads.
 """
 
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
@@ -95,12 +96,13 @@ class KinematicSpot:
         pose = np.asarray(start_pose, dtype=np.float64)
         if pose.shape != (3,) or not np.isfinite(pose).all():
             raise ValueError(f'start_pose must be finite (x, y, theta), got {start_pose!r}')
-        self._truth = pose.copy()
-        self._odom = pose.copy()
-        self._vel = np.zeros(3)  # world-frame (vx, vy, omega) of the body
+        # The state is kept in Python floats: math on three scalars is far cheaper than numpy.
+        self._truth = pose.tolist()  # [x, y, theta unwrapped] in the world
+        self._odom = pose.tolist()  # [x, y, theta unwrapped], the odometry estimate
+        self._vel = (0.0, 0.0, 0.0)  # world-frame (vx, vy, omega) of the body
         self._scale_error = 0.0
         self._yaw_bias = 0.0
-        self._traj = None  # (times on the robot clock (M,), poses (M, 3) unwrapped)
+        self._traj = None  # (times on the robot clock [M], poses [M] of (x, y, theta) unwrapped)
         self._command_id = 0
         self._lease = None
         self._estop_last = None
@@ -165,7 +167,7 @@ class KinematicSpot:
         times = self.robot_time(reference_time_s) + arr[:, 0]
         poses = arr[:, 1:4].copy()
         poses[:, 2] = np.unwrap(poses[:, 2])
-        self._traj = (times, poses)
+        self._traj = (times.tolist(), [tuple(pose) for pose in poses.tolist()])
         self.safety_stop = False
         self._message = ''
         return CommandResult(True, self._command_id, 'accepted')
@@ -180,19 +182,20 @@ class KinematicSpot:
     def robot_state(self) -> RobotState:
         """Return the odometry pose (with noise) and velocity, and the status flags."""
         cfg = self.config
-        noise = np.zeros(3)
+        nx = ny = nt = 0.0
         if cfg.odom_position_noise_m > 0 or cfg.odom_heading_noise_rad > 0:
-            noise = self._noise_rng.normal(0.0, 1.0, 3) * (
-                cfg.odom_position_noise_m, cfg.odom_position_noise_m, cfg.odom_heading_noise_rad)
-        pose = self._odom + noise
-        rot = self._odom[2] - self._truth[2]
+            nx, ny, nt = self._noise_rng.normal(0.0, 1.0, 3).tolist()
+            nx, ny = nx * cfg.odom_position_noise_m, ny * cfg.odom_position_noise_m
+            nt *= cfg.odom_heading_noise_rad
+        ox, oy, ot = self._odom
+        rot = ot - self._truth[2]
         c, s = math.cos(rot), math.sin(rot)
-        vx, vy = self._vel[0], self._vel[1]
+        vx, vy, omega = self._vel
         scale = 1.0 + self._scale_error
         return RobotState(
-            time_s=self.robot_time(self.now), x=float(pose[0]), y=float(pose[1]),
-            theta=wrap_angle(float(pose[2])), vx=scale * (c * vx - s * vy),
-            vy=scale * (s * vx + c * vy), omega=float(self._vel[2] + self._yaw_bias),
+            time_s=self.robot_time(self.now), x=ox + nx, y=oy + ny,
+            theta=wrap_angle(ot + nt), vx=scale * (c * vx - s * vy),
+            vy=scale * (s * vx + c * vy), omega=omega + self._yaw_bias,
             frame='odom', powered=self.powered, estopped=self._estopped,
             lease_held=self._lease is not None, executing=self._traj is not None,
             safety_stop=self.safety_stop, message=self._message)
@@ -200,13 +203,12 @@ class KinematicSpot:
     # --- simulation ----------------------------------------------------------------------
     def ground_truth(self) -> np.ndarray:
         """Return the true pose (x, y, theta) in the world."""
-        out = self._truth.copy()
-        out[2] = wrap_angle(out[2])
-        return out
+        x, y, theta = self._truth
+        return np.array([x, y, wrap_angle(theta)])
 
     def ground_truth_velocity(self) -> np.ndarray:
         """Return the true world-frame velocity (vx, vy, omega)."""
-        return self._vel.copy()
+        return np.array(self._vel)
 
     def step(self, dt: float = 0.02) -> None:
         """Advance the model by ``dt`` seconds of the caller's clock."""
@@ -220,7 +222,7 @@ class KinematicSpot:
             self.powered = False
             self._traj = None
             self._message = 'E-Stop: check-in timed out'
-        target = self._command() if self.powered else np.zeros(3)
+        target = self._command() if self.powered else (0.0, 0.0, 0.0)
         vel = self._limit(target, dt)
         vel = self._keep_out_guard(vel, dt)
         self._integrate(vel, dt)
@@ -234,86 +236,92 @@ class KinematicSpot:
             return 'no lease held'
         return None
 
-    def _command(self) -> np.ndarray:
-        """World-frame velocity the controller asks for, from the odometry estimate."""
+    def _command(self) -> tuple:
+        """World-frame velocity (vx, vy, omega) the controller asks for, from the odometry."""
         if self._traj is None:
-            return np.zeros(3)
+            return (0.0, 0.0, 0.0)
         times, poses = self._traj
         t = self.robot_time(self.now)
         if t < times[0]:
-            return np.zeros(3)  # not due yet: hold still (the limits brake a moving base)
+            return (0.0, 0.0, 0.0)  # not due yet: hold still (the limits brake a moving base)
         if t >= times[-1]:
-            desired, feed_forward = poses[-1], np.zeros(3)
+            (dx, dy, dt), (fx, fy, ft) = poses[-1], (0.0, 0.0, 0.0)
         else:
-            k = int(np.searchsorted(times, t, side='right')) - 1
+            k = bisect.bisect_right(times, t) - 1
             span = times[k + 1] - times[k]
             frac = (t - times[k]) / span
-            desired = poses[k] + frac * (poses[k + 1] - poses[k])
-            feed_forward = (poses[k + 1] - poses[k]) / span
+            (x0, y0, t0), (x1, y1, t1) = poses[k], poses[k + 1]
+            dx, dy, dt = x0 + frac * (x1 - x0), y0 + frac * (y1 - y0), t0 + frac * (t1 - t0)
+            fx, fy, ft = (x1 - x0) / span, (y1 - y0) / span, (t1 - t0) / span
         # The controller works in the odometry frame the trajectory lives in; the base executes
         # the body-frame command exactly, so in the world it turns by the odometry's heading
         # error (the scale error and yaw bias only corrupt what odometry measures).
-        err = desired - self._odom
-        err[2] = wrap_angle(err[2])
-        cmd_odom = feed_forward + np.array([self.config.kp_position * err[0],
-                                            self.config.kp_position * err[1],
-                                            self.config.kp_heading * err[2]])
-        rot = self._truth[2] - self._odom[2]
+        ox, oy, ot = self._odom
+        kp, kh = self.config.kp_position, self.config.kp_heading
+        cx, cy = fx + kp * (dx - ox), fy + kp * (dy - oy)
+        ct = ft + kh * wrap_angle(dt - ot)
+        rot = self._truth[2] - ot
         c, s = math.cos(rot), math.sin(rot)
-        return np.array([c * cmd_odom[0] - s * cmd_odom[1], s * cmd_odom[0] + c * cmd_odom[1],
-                         cmd_odom[2]])
+        return (c * cx - s * cy, s * cx + c * cy, ct)
 
-    def _limit(self, target: np.ndarray, dt: float) -> np.ndarray:
+    def _limit(self, target: tuple, dt: float) -> tuple:
         """Saturate speed and turn rate, then rate-limit by the accelerations."""
         cfg = self.config
-        lin = target[:2].copy()
-        speed = math.hypot(lin[0], lin[1])
+        lx, ly, ang = target
+        speed = math.hypot(lx, ly)
         if speed > cfg.v_max:
-            lin *= cfg.v_max / speed
-        ang = float(np.clip(target[2], -cfg.omega_max, cfg.omega_max))
-        dv = lin - self._vel[:2]
-        norm = math.hypot(dv[0], dv[1])
+            lx, ly = lx * (cfg.v_max / speed), ly * (cfg.v_max / speed)
+        ang = min(max(ang, -cfg.omega_max), cfg.omega_max)
+        vx, vy, omega = self._vel
+        dvx, dvy = lx - vx, ly - vy
+        norm = math.hypot(dvx, dvy)
         if norm > cfg.a_max * dt:
-            dv *= cfg.a_max * dt / norm
-        dw = float(np.clip(ang - self._vel[2], -cfg.alpha_max * dt, cfg.alpha_max * dt))
-        return np.array([self._vel[0] + dv[0], self._vel[1] + dv[1], self._vel[2] + dw])
+            dvx, dvy = dvx * (cfg.a_max * dt / norm), dvy * (cfg.a_max * dt / norm)
+        dw = min(max(ang - omega, -cfg.alpha_max * dt), cfg.alpha_max * dt)
+        return (vx + dvx, vy + dvy, omega + dw)
 
-    def _keep_out_guard(self, vel: np.ndarray, dt: float) -> np.ndarray:
+    def _keep_out_guard(self, vel: tuple, dt: float) -> tuple:
         """Brake when the stopping distance touches a zone; never step into one."""
         if not self.zones:
             return vel
         cfg = self.config
-        pos = self._truth[:2]
-        speed = math.hypot(vel[0], vel[1])
+        px, py = self._truth[0], self._truth[1]
+        vx, vy, omega = vel
+        speed = math.hypot(vx, vy)
         if speed > 0:
             reach = speed * dt + speed * speed / (2 * cfg.a_max) + cfg.keep_out_margin_m
-            ahead = pos + vel[:2] / speed * reach
-            if safety.keep_out_violation(np.vstack([pos, ahead]), self.zones) is not None:
+            ahead = (px + vx / speed * reach, py + vy / speed * reach)
+            if safety.keep_out_violation(np.array([(px, py), ahead]), self.zones) is not None:
                 if not self.safety_stop:
                     self._message = 'safety stop: keep-out zone ahead'
                 self.safety_stop = True
                 self._traj = None
                 braked = max(0.0, speed - cfg.a_max * dt)
-                vel = np.array([vel[0] / speed * braked, vel[1] / speed * braked, vel[2]])
-        nxt = pos + vel[:2] * dt
-        if safety.keep_out_violation(np.vstack([pos, nxt]), self.zones) is not None:
-            vel = np.array([0.0, 0.0, vel[2]])
-        return vel
+                vx, vy = vx / speed * braked, vy / speed * braked
+        nxt = (px + vx * dt, py + vy * dt)
+        if safety.keep_out_violation(np.array([(px, py), nxt]), self.zones) is not None:
+            vx, vy = 0.0, 0.0
+        return (vx, vy, omega)
 
-    def _integrate(self, vel: np.ndarray, dt: float) -> None:
+    def _integrate(self, vel: tuple, dt: float) -> None:
         """Move the true base and dead-reckon the odometry with its drifting errors."""
         cfg = self.config
         self._vel = vel
+        vx, vy, omega = vel
+        truth, odom = self._truth, self._odom
         # Body-frame velocity, then odometry measures it with scale error and yaw-rate bias.
-        c, s = math.cos(self._truth[2]), math.sin(self._truth[2])
-        body = np.array([c * vel[0] + s * vel[1], -s * vel[0] + c * vel[1]])
-        self._truth += vel * dt
+        c, s = math.cos(truth[2]), math.sin(truth[2])
+        bx, by = c * vx + s * vy, -s * vx + c * vy
+        truth[0] += vx * dt
+        truth[1] += vy * dt
+        truth[2] += omega * dt
         if cfg.odom_scale_drift > 0:
             self._scale_error += cfg.odom_scale_drift * math.sqrt(dt) * self._drift_rng.normal()
         if cfg.odom_heading_drift > 0:
             self._yaw_bias += cfg.odom_heading_drift * math.sqrt(dt) * self._drift_rng.normal()
-        self._odom[2] += (vel[2] + self._yaw_bias) * dt
-        co, so = math.cos(self._odom[2]), math.sin(self._odom[2])
-        meas = (1.0 + self._scale_error) * body
-        self._odom[0] += (co * meas[0] - so * meas[1]) * dt
-        self._odom[1] += (so * meas[0] + co * meas[1]) * dt
+        odom[2] += (omega + self._yaw_bias) * dt
+        co, so = math.cos(odom[2]), math.sin(odom[2])
+        scale = 1.0 + self._scale_error
+        mx, my = scale * bx, scale * by
+        odom[0] += (co * mx - so * my) * dt
+        odom[1] += (so * mx + co * my) * dt
