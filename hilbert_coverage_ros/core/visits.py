@@ -66,7 +66,7 @@ def cell_keys(cells: np.ndarray, free_mask: np.ndarray) -> np.ndarray:
 
 
 def cell_key(x: int, y: int, free_mask: np.ndarray) -> int:
-    """The flat key of one cell (x, y): `cell_keys` in scalars, NO_CELL off the map or blocked."""
+    """Return the flat key of cell (x, y), NO_CELL off the map or blocked (`cell_keys`, scalar)."""
     height, width = free_mask.shape
     if 0 <= x < width and 0 <= y < height and free_mask[y, x]:
         return y * width + x

@@ -53,10 +53,14 @@ def _node_sections(tree: Any, prefix: str, out: list[tuple]) -> None:
             _node_sections(value, name, out)
 
 
+# libyaml's safe loader where PyYAML has it: the same documents, parsed several times faster.
+_SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
 def parse_ros2_params(text: str, source: str = '<string>') -> list[tuple]:
     """Return [(node key with leading '/', {flat parameter: value}), ...] in file order."""
     try:
-        tree = yaml.safe_load(text)
+        tree = yaml.load(text, Loader=_SAFE_LOADER)
     except yaml.YAMLError as exc:
         raise ValueError(f'{source}: not valid YAML ({exc})') from exc
     if tree is None:
