@@ -205,12 +205,11 @@ class PlannerNode:
                  if stamp > 0 and (now - stamp <= p.max_pose_age_s * NS_PER_S
                                    or i in self.lost)]  # a lost robot stays where it fell
         neighbours = []
-        if fresh:
-            cells = grid.point_to_cell(np.array([[x, y] for _, x, y in fresh]),
-                                       self.map.resolution, self.map.origin)
-            for (index, _, _), cell in zip(fresh, cells, strict=True):
-                neighbours.append(Neighbour(index, cell, reserved_cells(
-                    self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
+        for index, x, y in fresh:
+            cell = np.array(grid.point_cell(x, y, self.map.resolution, self.map.origin),
+                            dtype=np.int64)
+            neighbours.append(Neighbour(index, cell, reserved_cells(
+                self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
         constraints = plan_constraints(
             self.map.free_mask.shape, self.member[1], self.planner.cell, neighbours,
             waited_s=waited, deadlock_timeout_s=p.deadlock_timeout_s, idle=self.planner.idle,

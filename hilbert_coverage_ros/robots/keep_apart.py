@@ -103,13 +103,13 @@ def clearance_offsets(clearance_m: float, resolution: float) -> np.ndarray:
 
 
 def _mark(mask: np.ndarray, cells: np.ndarray, offsets: Optional[np.ndarray] = None) -> None:
-    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
-    if offsets is not None:
-        cells = (cells[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+    # A handful of cells (a reservation): a Python loop beats array set-up.
     height, width = mask.shape
-    inside = (cells[:, 0] >= 0) & (cells[:, 0] < width) & (cells[:, 1] >= 0) & (
-        cells[:, 1] < height)
-    mask[cells[inside, 1], cells[inside, 0]] = True
+    shifts = [(0, 0)] if offsets is None else offsets.tolist()
+    for x, y in np.asarray(cells, dtype=np.int64).reshape(-1, 2).tolist():
+        for dx, dy in shifts:
+            if 0 <= x + dx < width and 0 <= y + dy < height:
+                mask[y + dy, x + dx] = True
 
 
 def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: list, *,

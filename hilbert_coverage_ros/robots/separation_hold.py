@@ -53,7 +53,7 @@ class SeparationHold:
         self.holds = 0
         self.swarm_poses = (np.zeros((0, 2)), np.zeros(0, np.int64))  # /swarm/poses: m, ns
         self.others = np.zeros((0, 2))  # m, the other robots' fresh positions
-        self.other_names: list = []
+        self.other_indices: list = []  # their robot indices
 
     @property
     def holding(self) -> bool:
@@ -76,10 +76,10 @@ class SeparationHold:
     def refresh_others(self, now_ns: int) -> None:
         """Set the other robots' positions no older than max_pose_age_ns."""
         points, stamps = self.swarm_poses
-        fresh = (stamps > 0) & (now_ns - stamps <= self.max_pose_age_ns)
-        fresh[np.arange(len(fresh)) == self.member[1]] = False
-        self.others = points[fresh]
-        self.other_names = [f'{self.member[0].lstrip("/")}{i}' for i in np.flatnonzero(fresh)]
+        own = self.member[1]
+        self.other_indices = [i for i, stamp in enumerate(stamps.tolist()) if i != own
+                              and stamp > 0 and now_ns - stamp <= self.max_pose_age_ns]
+        self.others = points[self.other_indices]
 
     def hold(self, position: np.ndarray, now_s: float, now_ns: int, steady_s: float) -> bool:
         """
@@ -98,7 +98,8 @@ class SeparationHold:
         if conflict is None:
             return False
         k, distance = conflict
-        self.reason = f'{self.other_names[k]} {distance:.2f} m away, on the way ahead'
+        name = f'{self.member[0].lstrip("/")}{self.other_indices[k]}'
+        self.reason = f'{name} {distance:.2f} m away, on the way ahead'
         self.held_at = now_s - reference
         self.held_since_s = steady_s
         self.holds += 1
