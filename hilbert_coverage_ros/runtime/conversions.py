@@ -184,13 +184,14 @@ _ZERO_COVARIANCE = np.zeros(36, dtype=np.float64)
 
 def odometry_to_pose(msg: Any) -> Odom2D:
     """Return the planar state of nav_msgs/Odometry; ValueError on non-finite values."""
-    p = msg.pose.pose.position
-    t = msg.twist.twist
+    pose_msg, t, stamp = msg.pose.pose, msg.twist.twist, msg.header.stamp
+    p = pose_msg.position
     x, y = float(p.x), float(p.y)
     vx, vy, omega = float(t.linear.x), float(t.linear.y), float(t.angular.z)
     _finite('odometry', x, y, vx, vy, omega)
-    theta = quaternion_to_yaw(msg.pose.pose.orientation)
-    return Odom2D(x, y, theta, vx, vy, omega, time_to_ns(msg.header.stamp))
+    theta = quaternion_to_yaw(pose_msg.orientation)
+    return Odom2D(x, y, theta, vx, vy, omega,
+                  int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
 
 
 class GridArrays(NamedTuple):

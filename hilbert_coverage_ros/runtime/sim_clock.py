@@ -59,7 +59,7 @@ class SimTime:
 
     def __init__(self, *, seconds: float = 0.0, nanoseconds: int = 0) -> None:
         """Make a time of seconds + nanoseconds since the simulation epoch."""
-        self.nanoseconds = int(round(seconds * 1e9)) + int(nanoseconds)
+        self.nanoseconds = (int(round(seconds * 1e9)) if seconds else 0) + int(nanoseconds)
 
     def to_msg(self) -> Any:
         """Return builtin_interfaces/Time."""
