@@ -125,3 +125,19 @@ def test_far_points_lie_in_far_cells_and_non_finite_ones_in_none():
     assert cells[0].tolist() == [2 ** 62, -2 ** 62] and cells[1].tolist() == [30000, 10000]
     with pytest.raises(ValueError, match='finite'):
         grid.point_to_cell(np.array([[np.nan, 0.0]]), 1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.floats(allow_nan=False, allow_infinity=False),
+       y=st.floats(allow_nan=False, allow_infinity=False),
+       resolution=st.sampled_from([0.05, 1.0, 2.0]),
+       origin=st.sampled_from([(0.0, 0.0), (-3.5, 1.25)]))
+def test_point_cell_is_point_to_cell_of_one_point(x, y, resolution, origin):
+    """The scalar cell of a point (far ones saturated at 2**62) is the array one."""
+    expected = grid.point_to_cell(np.array([[x, y]]), resolution, origin)[0].tolist()
+    assert list(grid.point_cell(x, y, resolution, origin)) == expected
+
+
+def test_point_cell_refuses_a_non_finite_point():
+    with pytest.raises(ValueError, match='finite'):
+        grid.point_cell(0.0, float('nan'), 1.0)

@@ -317,3 +317,12 @@ def test_wrap_angle_range():
     assert (wrapped >= -np.pi).all() and (wrapped < np.pi).all()
     assert np.allclose(np.cos(wrapped), np.cos(angles))
     assert wrap_angle(3 * np.pi) == pytest.approx(-np.pi)
+
+
+def test_wrap_angle_of_one_float_is_bit_for_bit_the_array_one():
+    """The scalar path (the controllers') gives exactly what the array path gives."""
+    angles = np.concatenate([np.random.default_rng(0).normal(0.0, 30.0, 2000),
+                             [0.0, -0.0, np.pi, -np.pi, 2 * np.pi, 1e-300, 1e6]])
+    scalar = np.array([wrap_angle(a) for a in angles.tolist()])
+    assert all(type(wrap_angle(a)) is float for a in (1.0, np.float64(4.0), 7))
+    assert scalar.tobytes() == wrap_angle(angles).tobytes()

@@ -230,3 +230,25 @@ def test_bad_input_is_refused_with_the_field_named(call, match):
     with pytest.raises(ValueError, match=match):
         call(counter)
     assert counter.total == 0 and not counter.visits.any()
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=st.floats(-5.0, 9.0), y=st.floats(-5.0, 7.0), margin=st.sampled_from([0.0, 0.1, 0.6]),
+       last=st.integers(NO_CELL, 5))
+def test_one_pose_in_scalars_is_the_array_rule(x, y, margin, last):
+    """point_key / cell_key / entry (per message) give what point_keys / entries give."""
+    free = np.array([[True, False, True], [True, True, False]])
+    origin, resolution = (-0.5, 0.25), 2.0
+    keys, inside = visits.point_keys(np.array([[x, y]]), free, resolution, origin, margin)
+    key, deep = visits.point_key(x, y, free, resolution, origin, margin)
+    assert (key, deep) == (int(keys[0]), bool(inside[0]))
+    cell = np.floor((np.array([x, y]) - origin) / resolution).astype(int)
+    assert visits.cell_key(int(cell[0]), int(cell[1]), free) == int(
+        visits.cell_keys(cell[None, :], free)[0])
+    entering, carried = visits.entries(keys, last, inside)
+    assert visits.entry(key, last, deep) == (bool(entering[0]), carried)
+
+
+def test_point_key_refuses_a_non_finite_point():
+    with pytest.raises(ValueError, match='finite'):
+        visits.point_key(math.nan, 0.0, np.ones((2, 2), bool), 1.0)
