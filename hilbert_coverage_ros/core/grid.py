@@ -167,7 +167,7 @@ def point_to_cell(points: np.ndarray, resolution: float, origin=(0.0, 0.0)) -> n
 
 def point_cell(x: float, y: float, resolution: float, origin=(0.0, 0.0)) -> tuple[int, int]:
     """
-    The cell (x, y) of one map-frame point: `point_to_cell` in scalars, for per-message use.
+    Return the cell (x, y) of one map-frame point: `point_to_cell` in scalars, per message.
 
     Same saturation far away, same ValueError on a non-finite point.
     """
