@@ -153,15 +153,16 @@ class PlannerNode:
         check_frame(ODOM_TOPIC, str(msg.header.frame_id), p.odom_frame)
         check_fresh(ODOM_TOPIC, state.stamp_ns, now, p.max_odom_age_s)
         check_position(ODOM_TOPIC, state.x, state.y)
-        cell, settled = locate(np.array([state.x, state.y]), float(np.hypot(state.vx, state.vy)),
-                               self.map, p.settle_radius_m, p.stop_speed_mps)
-        _, inside = visits.point_keys(np.array([[state.x, state.y]]), self.map.free_mask,
-                                      self.map.resolution, self.map.origin, p.entry_margin_m)
-        if not inside[0] and self.planner.cell is not None:
+        speed = float(np.hypot(state.vx, state.vy))
+        cell, settled = locate((state.x, state.y), speed, self.map, p.settle_radius_m,
+                               p.stop_speed_mps)
+        _, inside = visits.point_key(state.x, state.y, self.map.free_mask, self.map.resolution,
+                                     self.map.origin, p.entry_margin_m)
+        if not inside and self.planner.cell is not None:
             cell = self.planner.cell  # near a border: still in its cell (core.visits.entries)
         self.planner.observe_cell(cell, settled)
         self.position = np.array([state.x, state.y])
-        self.stopped = float(np.hypot(state.vx, state.vy)) < p.stop_speed_mps
+        self.stopped = speed < p.stop_speed_mps
         self.publish_plan(now)
 
     def on_swarm_poses(self, msg: Any) -> None:
@@ -204,12 +205,11 @@ class PlannerNode:
                  if stamp > 0 and (now - stamp <= p.max_pose_age_s * NS_PER_S
                                    or i in self.lost)]  # a lost robot stays where it fell
         neighbours = []
-        if fresh:
-            cells = grid.point_to_cell(np.array([[x, y] for _, x, y in fresh]),
-                                       self.map.resolution, self.map.origin)
-            for (index, _, _), cell in zip(fresh, cells, strict=True):
-                neighbours.append(Neighbour(index, cell, reserved_cells(
-                    self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
+        for index, x, y in fresh:
+            cell = np.array(grid.point_cell(x, y, self.map.resolution, self.map.origin),
+                            dtype=np.int64)
+            neighbours.append(Neighbour(index, cell, reserved_cells(
+                self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
         constraints = plan_constraints(
             self.map.free_mask.shape, self.member[1], self.planner.cell, neighbours,
             waited_s=waited, deadlock_timeout_s=p.deadlock_timeout_s, idle=self.planner.idle,
