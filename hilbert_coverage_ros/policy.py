@@ -17,13 +17,15 @@ Load a shipped policy (``<name>.safetensors`` weights + ``<name>.json`` metadata
 
 Only safetensors is read, never pickle. The JSON says which network to build and which
 observation it expects; the loader checks every tensor name and shape against that network and
-refuses observations of another layout. No training code is imported.
+refuses observations of another layout. No training code is imported. A policy file whose
+JSON has ``"act_rule": "give_way"`` takes its greedy actions by that rule (`give_way`).
 """
 
 import json
 from pathlib import Path
 from typing import Optional, Union
 
+from hilbert_coverage_ros.give_way import GIVE_WAY, give_way, neighbour_columns
 from hilbert_coverage_ros.package_files import share_dirs
 from hilbert_coverage_ros.rl.networks import build_network, NetworkSpec
 import numpy as np
@@ -107,8 +109,15 @@ class Policy:
 
     def act(self, observations: np.ndarray, greedy: bool = True,
             rng: Optional[np.random.Generator] = None) -> np.ndarray:
-        """Actions ``(B,)`` int64: argmax by default, else sampled from softmax(logits)."""
+        """
+        Actions ``(B,)`` int64: argmax by default, else sampled from softmax(logits).
+
+        The greedy actions of a policy with ``act_rule`` 'give_way' follow `give_way.give_way`.
+        """
         logits = self.logits(observations)
+        if greedy and self.metadata.get('act_rule') == GIVE_WAY:
+            return give_way(logits, np.asarray(observations).reshape(len(logits), -1),
+                            self.observation_spec)
         if greedy:
             return logits.argmax(axis=1).astype(np.int64)
         rng = rng if rng is not None else np.random.default_rng()
@@ -146,6 +155,13 @@ def read_metadata(stem: Path) -> dict:
         raise ValueError(f'policy metadata {json_path}: network needs "kind" and "spec", '
                          f'got {network!r}')
     validate_observation_spec(metadata['observation'])
+    rule = metadata.get('act_rule')
+    if rule is not None:
+        if rule != GIVE_WAY:
+            raise ValueError(f'policy metadata {json_path}: act_rule {rule!r}, expected '
+                             f'{GIVE_WAY!r} or none')
+        neighbour_columns(metadata['observation'], 'obstacle')
+        neighbour_columns(metadata['observation'], 'agents')
     return metadata
 
 
