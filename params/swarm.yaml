@@ -24,7 +24,7 @@
     keep_out_zones: ''            # map frame, the bridge's format and string: their
     keep_out_margin_m: 0.3        # cells are not coverage targets (swarm --keep-out)
     keep_out_mask: ''             # nav2 keepout filter mask YAML (swarm --keepout-mask)
-    policy: 'hppo_dir'            # shipped policy (policies/<name>.*) or 'baseline:<name>'
+    policy: 'hppo_dir_give_way'   # shipped policy (policies/<name>.*) or 'baseline:<name>'
     policy_seed: 0
     horizon_cells: 8              # moves per plan
     stall_steps: 3                # policy steps without a new cell before the BFS detour

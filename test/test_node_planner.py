@@ -86,7 +86,7 @@ def test_topics_types_and_parameters(monkeypatch):
     assert topics['/robot_0/odom'] == 'nav_msgs/msg/Odometry'
     assert topics['/coverage/map'] == 'nav_msgs/msg/OccupancyGrid'
     assert topics['/robot_0/waypoints'] == 'nav_msgs/msg/Path'
-    assert graph.node.get_parameter('policy').value == 'hppo_dir'
+    assert graph.node.get_parameter('policy').value == 'hppo_dir_give_way'
     assert graph.node.get_parameter('horizon_cells').value == 4
 
 
@@ -261,9 +261,9 @@ SHIPPED = sorted(path.stem for path in POLICIES.glob('*.json'))
 
 
 def test_the_default_policy_is_the_shipped_h_ppo():
-    assert 'hppo_dir' in SHIPPED and PlannerParams.policy == 'hppo_dir'
-    metadata = json.loads((POLICIES / 'hppo_dir.json').read_text(encoding='utf-8'))
-    assert metadata['algorithm'].startswith('hppo')
+    assert 'hppo_dir_give_way' in SHIPPED and PlannerParams.policy == 'hppo_dir_give_way'
+    metadata = json.loads((POLICIES / 'hppo_dir_give_way.json').read_text(encoding='utf-8'))
+    assert metadata['algorithm'].startswith('hppo') and metadata['act_rule'] == 'give_way'
 
 
 @pytest.mark.parametrize('name', SHIPPED)

@@ -67,9 +67,10 @@ class PlannerParams(MapParams):
     """Parameters of the planner (the map fields come from MapParams)."""
 
     policy: str = param(
-        'hppo_dir', "shipped policy name or path, or 'baseline:<name>' "
+        'hppo_dir_give_way', "shipped policy name or path, or 'baseline:<name>' "
         '(actions.make_action_source); the default is H-PPO with the curve-direction feature '
-        "(policies/hppo_dir), 'hppo' the paper's variant")
+        'acting by the give-way rule (policies/hppo_dir_give_way: the weights of hppo_dir), '
+        "'hppo' the paper's variant")
     policy_seed: int = param(0, "seed of the 'baseline:random' walk", lo=0, hi=INT64_MAX)
     horizon_cells: int = param(8, 'moves per plan', lo=1, hi=MAX_PLAN_CELLS)
     stall_steps: int = param(3, 'policy steps without a new cell before the BFS detour',
