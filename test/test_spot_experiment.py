@@ -17,6 +17,7 @@
 import json
 
 from hilbert_coverage_ros import spot_experiment
+from hilbert_coverage_ros.bags import analysis
 from hilbert_coverage_ros.swarm import config as swarm_config
 import pytest
 
@@ -123,3 +124,41 @@ def test_bad_step_lists_exit_2_with_one_line(tmp_path, capsys, flag, value):
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith('spot_experiment: error:')
     assert not any(tmp_path.iterdir())  # refused before any run
+
+
+def test_the_sweep_table_has_one_row_per_setting_and_method_and_names_errors():
+    """Rows in setting order, each method under its Δs and Δθ; a method not run says why."""
+    trial = spot_experiment.SpotTrial(runs=1)
+    grid = spot_experiment.step_grid(trial, [0.25], [15.0, 30.0])
+    good = spot_experiment.summarise([_row(True, 300.0, 1.5, 0.01)])
+    results = {'step 0.25 m, turn 15 deg': {'PPO': {'policy': 'ppo', 'error': 'no ppo.json'},
+                                            'Hilbert sweep': good},
+               'step 0.25 m, turn 30 deg': {'Hilbert sweep': good}}
+    rows = spot_experiment.sweep_table(results, grid).splitlines()[2:]
+    assert rows[0] == '| 0.25 | 15 | PPO | not run: no ppo.json | | | | | |'
+    assert rows[1].startswith('| 0.25 | 15 | Hilbert sweep | 1/1 | 300.0 | 0.500 | 1.500 |')
+    assert rows[2].startswith('| 0.25 | 30 | Hilbert sweep |') and len(rows) == 3
+
+
+def test_a_sweep_with_the_papers_steps_counts_no_flicker(tmp_path, capsys):
+    """
+    0.25 m steps rest on a cell border: with the file's entry margin each cell counts once.
+
+    The same bag counted without the margin has the odometry flicker (more visits than cells),
+    so the margin, not a short run, is what keeps the redundancy at 1.
+    """
+    out = tmp_path / 'runs'
+    code = spot_experiment.main(['--out', str(out), '--runs', '1', '--max-sim-time', '12',
+                                 '--methods', 'Hilbert sweep', '--linear-steps', '0.25',
+                                 '--turn-steps', '30', '--json', str(tmp_path / 'sweep.json')])
+    assert code == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[2].startswith('| 0.25 | 30 | Hilbert sweep | 0/1 |')
+    results = json.loads((tmp_path / 'sweep.json').read_text(encoding='utf-8'))
+    run = results['step 0.25 m, turn 30 deg']['Hilbert sweep']['per_run'][0]
+    bag = out / 'step0.25m_turn30deg' / 'baseline_hilbert_sweep' / 'run_0'
+    assert run['bag'] == str(bag)
+    counted = analysis.analyse(str(bag), entry_margin_m=0.1).swarm
+    assert counted['unique_cells'] >= 2  # it crossed a border
+    assert run['redundancy'] == counted['redundancy'] == 1.0
+    assert analysis.analyse(str(bag), entry_margin_m=0.0).swarm['redundancy'] > 1.0
