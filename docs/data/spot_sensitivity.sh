@@ -75,7 +75,11 @@ for path in sorted((out / 'json').glob('*.json')):
 merged = {label: {m: merged[label][m] for m in se.METHODS if m in merged[label]}
           for label in trials}
 Path('docs/data/spot_sensitivity.json').write_text(json.dumps(merged, indent=1), encoding='utf-8')
-table = se.sweep_table(merged, trials) + '\n\n' + se.SpotTrial().description(steps=False)
+runs = '5 runs per method (simulator seeds 0..4)'
+description = se.SpotTrial().description(steps=False)
+assert runs in description
+table = se.sweep_table(merged, trials) + '\n\n' + description.replace(
+    runs, 'the runs of each row as "runs covered" says (run k: simulator seed k)')
 checks = ['', 'With replan_period_s 60 s (the Hilbert sweep, one run per pair):', '',
           (out / 'replan60.md').read_text(encoding='utf-8').split('\n\n')[0], '']
 margins = (0.0, 0.005, 0.01, 0.02, 0.1)
@@ -91,11 +95,11 @@ checks += ['', 'Deepest odometry excursion into a neighbouring cell that returne
 for label, trial in trials.items():
     bag = merged[label]['Hilbert sweep']['per_run'][0]['bag']
     deepest, flickers = flicker(bag)
-    plan = next(decode.path_points(raw) for _, _, _, raw in BagStream(Path(bag)).messages(
-        lambda topic, _: topic == '/robot_0/waypoints'))
-    duration = trial.trajectory().parameterize(plan).t[-1]
-    checks.append(f'- {label}: {flickers} excursions, deepest {deepest:.4f} m; '
-                  f'plan duration {duration:.1f} s')
+    plans = [raw for _, _, _, raw in BagStream(Path(bag)).messages(
+        lambda topic, _: topic == '/robot_0/waypoints')]
+    duration = trial.trajectory().parameterize(decode.path_points(plans[0])).t[-1]
+    checks.append(f'- {label}: {flickers} excursions, deepest {deepest:.4f} m; first plan '
+                  f'{duration:.1f} s as one trajectory; {len(plans)} plans published')
 Path('docs/data/spot_sensitivity.md').write_text('\n'.join([table] + checks) + '\n',
                                                  encoding='utf-8')
 print('\n'.join([table] + checks))
