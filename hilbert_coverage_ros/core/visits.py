@@ -33,8 +33,9 @@ import numpy as np
 NO_CELL = -1  # key of a position off the map or on an obstacle, and of a robot not seen yet
 
 # m: a change of cell counts once the pose is this far inside the new cell. The kinematic sim's
-# odometry (params/spot_5x5.yaml noise) flickers up to 0.026 m into the next cell while the robot
-# stands on a border (docs/results.md, "Cell entries with hysteresis"); 0.1 m is four times that.
+# odometry (params/spot_5x5.yaml noise) flickers up to 0.025 m into the next cell while the robot
+# stands on a border (docs/results.md, "Step sizes: the paper's sensitivity study"); 0.1 m is four
+# times that.
 DEFAULT_ENTRY_MARGIN_M = 0.1
 MAX_MARGIN_FRACTION = 0.25  # the margin is capped at this fraction of the cell size
 
