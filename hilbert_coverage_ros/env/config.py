@@ -23,6 +23,7 @@ import numpy as np
 
 CHANNELS = ('obstacle', 'visited', 'agents', 'reward')
 NUM_ACTIONS = len(ACTION_DELTAS)
+HILBERT_BITS = 12  # binary digits of the multi-scale index encoding (2**12 >= 64 x 64 cells)
 # The paper gives no discount. At 0.99 DQN's Q-values on this task overestimate the collected
 # return ~3x, the +0.05 new-cell action gap drowns in TD noise and 'stay' wins; PPO covers
 # 0.16-0.22 more at 0.9 too (5 seeds, docs/results.md). The default for every learner.
@@ -51,6 +52,7 @@ class EnvConfig:
     # Observation.
     view_size: int = 5  # side of the egocentric window, cells (odd)
     hilbert_index_obs: bool = True  # append the normalised Hilbert index (state augmentation)
+    hilbert_bits_obs: bool = False  # append its HILBERT_BITS binary digits (env.observation)
     curve_action_obs: bool = False  # append the one-hot curve-guided action
     # Reward terms (per agent and step).
     reward_zone_reward: float = 1.0  # first visit of a reward-zone cell
@@ -60,6 +62,7 @@ class EnvConfig:
     hilbert_shaping: bool = False  # add gamma * Phi(h') - Phi(h), Phi(h) = alpha * h
     shaping_alpha: float = 1.0  # alpha of the potential (h is in [0, 1])
     shaping_gamma: float = GAMMA  # gamma of the shaping term (use the learner's discount)
+    curve_bonus: float = 0.0  # the paper's r_h: paid when the rank along the order rises by 1
 
     def __post_init__(self) -> None:
         """Validate the values (ValueError naming the field)."""
@@ -79,7 +82,7 @@ class EnvConfig:
         if self.start not in ('hilbert', 'random'):
             raise ValueError(f"start must be 'hilbert' or 'random', got {self.start!r}")
         for name in ('reward_zone_reward', 'new_cell_reward', 'step_cost', 'blocked_penalty',
-                     'shaping_alpha', 'shaping_gamma'):
+                     'shaping_alpha', 'shaping_gamma', 'curve_bonus'):
             if not math.isfinite(float(getattr(self, name))):
                 raise ValueError(f'{name} must be finite, got {getattr(self, name)!r}')
 
@@ -87,12 +90,14 @@ class EnvConfig:
     def observation_width(self) -> int:
         """Length of one agent's flat observation."""
         return (len(CHANNELS) * self.view_size ** 2 + int(self.hilbert_index_obs)
+                + HILBERT_BITS * int(self.hilbert_bits_obs)
                 + NUM_ACTIONS * int(self.curve_action_obs))
 
     def observation_spec(self) -> dict:
         """Describe the observation layout (the `observation` entry of a policy file)."""
-        features = (['hilbert_index'] if self.hilbert_index_obs else []) + \
-            (['curve_action'] if self.curve_action_obs else [])
+        features = [name for name, on in (('hilbert_index', self.hilbert_index_obs),
+                                          ('hilbert_bits', self.hilbert_bits_obs),
+                                          ('curve_action', self.curve_action_obs)) if on]
         return {'grid_channels': len(CHANNELS), 'grid_size': int(self.view_size),
                 'channels': list(CHANNELS), 'features': features,
                 'width': self.observation_width}
@@ -100,11 +105,13 @@ class EnvConfig:
     def with_observation_spec(self, spec: dict) -> 'EnvConfig':
         """Return a copy whose observation matches `spec` (ValueError if none can)."""
         features = list(spec.get('features', []))
-        unknown = [f for f in features if f not in ('hilbert_index', 'curve_action')]
+        unknown = [f for f in features
+                   if f not in ('hilbert_index', 'hilbert_bits', 'curve_action')]
         if unknown:
             raise ValueError(f'observation spec: unknown features {unknown}')
         new = self.replace(view_size=int(spec.get('grid_size', self.view_size)),
                            hilbert_index_obs='hilbert_index' in features,
+                           hilbert_bits_obs='hilbert_bits' in features,
                            curve_action_obs='curve_action' in features)
         mine = new.observation_spec()
         for key in ('grid_channels', 'channels', 'width', 'features'):
@@ -112,6 +119,11 @@ class EnvConfig:
                 raise ValueError(f'observation spec: {key} {spec[key]!r} cannot be produced '
                                  f'(this environment gives {mine[key]!r})')
         return new
+
+    @property
+    def needs_hilbert_index(self) -> bool:
+        """Whether the observation carries the Hilbert index in some encoding."""
+        return self.hilbert_index_obs or self.hilbert_bits_obs
 
     def replace(self, **changes) -> 'EnvConfig':
         """Return a copy with some fields changed."""

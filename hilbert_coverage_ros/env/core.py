@@ -29,7 +29,9 @@ Every move that does not happen earns the blocked penalty.
 that did not happen; ``+new_cell_reward`` for entering a cell no agent visited before;
 ``+reward_zone_reward`` for the first visit of a reward-zone cell; with ``hilbert_shaping``, plus
 ``shaping_gamma * Phi(h') - Phi(h)``, ``Phi(h) = shaping_alpha * h`` (h, h' the normalised
-Hilbert index before and after the step; `hilbert_shaping`). Start cells count as visited at
+Hilbert index before and after the step; `hilbert_shaping`); plus ``curve_bonus`` (the paper's
+binary r_h) when the agent's rank along the order rises by exactly one (it entered the next cell
+of the curve; `curve_bonus`). Start cells count as visited at
 step 0 (their reward zones are spent, without reward).
 
 **Visits** (docs/design.md), counted by one `core.visits.VisitCounter` (each env one of its
@@ -47,9 +49,10 @@ from hilbert_coverage_ros.core import map_files
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, GridMap
 from hilbert_coverage_ros.core.visits import VisitCounter
 from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, evaluation_horizon, \
-    generated_map, NUM_ACTIONS
+    generated_map, HILBERT_BITS, NUM_ACTIONS
 from hilbert_coverage_ros.env.layout import (AGENT_BIT, gather_window, MapLayout, REWARD_BIT,
                                              VISITED_BIT, window_offsets)
+from hilbert_coverage_ros.env.observation import hilbert_bits
 from hilbert_coverage_ros.planners.curve_guide import CurveGuide
 import numpy as np
 
@@ -63,6 +66,17 @@ def hilbert_shaping(h: np.ndarray, h_next: np.ndarray, gamma: float,
     the step; the result has their dtype (float32 in the core).
     """
     return gamma * alpha * h_next - alpha * h
+
+
+def curve_bonus(rank: np.ndarray, rank_next: np.ndarray, bonus: float) -> np.ndarray:
+    """
+    The paper's binary r_h (Sec. IV-C): `bonus` where rank_next == rank + 1, else 0 (float32).
+
+    `rank`, `rank_next` are the positions along the obstacle-aware Hilbert order of the cells
+    before and after the step.
+    """
+    return np.where(np.asarray(rank_next) == np.asarray(rank) + 1, np.float32(bonus),
+                    np.float32(0.0)).astype(np.float32)
 
 
 def _action_deltas(row: int) -> np.ndarray:
@@ -140,6 +154,7 @@ class CoverageCore:
                                     in_time_order=True)
         self.occupant = np.full(b * s, -1, dtype=np.int64)
         self.hindex = np.zeros(b * s, dtype=np.float32)
+        self.rank = np.full(b * s, -1, dtype=np.int64)  # position along the order, -1 blocked
         self.component = np.zeros(b * s, dtype=np.int32)
         self.pos = np.zeros(b * n, dtype=np.int64)
         self.t = np.zeros(b, dtype=np.int64)
@@ -179,6 +194,7 @@ class CoverageCore:
             self.counter.reset(cells, b)
             self.occupant[cells] = -1
             self.hindex[cells] = layout.hindex_pad
+            self.rank[cells] = layout.rank_pad
             self.component[cells] = layout.component
             f = layout.free_count
             if starts_xy is not None:
@@ -264,6 +280,7 @@ class CoverageCore:
         covered_before = self.covered.copy()
         fresh = self.counter.enter(new, self.t[mover_env], mover_env, check=False)
         h_before = self.hindex[pos] if cfg.hilbert_shaping else None
+        rank_before = self.rank[pos] if cfg.curve_bonus else None
         pos[movers] = new
         reward = np.full(b * n, -cfg.step_cost, dtype=np.float32)
         reward[wants & ~moves_now] -= cfg.blocked_penalty
@@ -272,6 +289,8 @@ class CoverageCore:
         if cfg.hilbert_shaping:
             reward += hilbert_shaping(h_before, self.hindex[pos], cfg.shaping_gamma,
                                       cfg.shaping_alpha)
+        if cfg.curve_bonus:
+            reward += curve_bonus(rank_before, self.rank[pos], cfg.curve_bonus)
         if frozen:
             reward[self.done[self.slot_env]] = 0.0
         self.last_new = np.where(self.covered > covered_before, self.t, self.last_new)
@@ -322,6 +341,9 @@ class CoverageCore:
         if cfg.hilbert_index_obs:
             obs[:, col] = self.hindex[pos]
             col += 1
+        if cfg.hilbert_bits_obs:
+            obs[:, col:col + HILBERT_BITS] = hilbert_bits(self.hindex[pos])
+            col += HILBERT_BITS
         if cfg.curve_action_obs:
             guided = self.curve_guided_actions()
             if env_ids is not None:

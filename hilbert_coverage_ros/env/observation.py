@@ -28,8 +28,11 @@ not rotated). Channels, each 0.0 / 1.0:
 
 Then the optional extras, in this order: ``hilbert_index`` (1 value, the normalised position of
 the agent's cell in the obstacle-aware Hilbert order, in [0, 1];
-``EnvConfig.hilbert_index_obs``) and ``curve_action`` (5 values, one-hot of the curve-guided
-action; ``EnvConfig.curve_action_obs``).
+``EnvConfig.hilbert_index_obs``), ``hilbert_bits`` (``HILBERT_BITS`` = 12 values, 0.0 / 1.0: the
+binary digits, most significant first, of ``q = round(h * (2**12 - 1))`` for that index h, so the
+position along the curve at 12 scales, halves down to single cells on 64 x 64;
+``EnvConfig.hilbert_bits_obs``, :func:`hilbert_bits`) and ``curve_action`` (5 values, one-hot of
+the curve-guided action; ``EnvConfig.curve_action_obs``).
 ``EnvConfig.observation_spec()`` describes the layout for policy files. A closed border between
 two free cells (`GridMap.open_east` / `open_north`) has no channel: an agent meets a wall as a
 blocked move (env.core), and the curve-guided action goes round it.
@@ -37,10 +40,17 @@ blocked move (env.core), and the curve-guided action goes round it.
 
 from typing import Optional
 
-from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, NUM_ACTIONS
+from hilbert_coverage_ros.env.config import CHANNELS, EnvConfig, HILBERT_BITS, NUM_ACTIONS
 from hilbert_coverage_ros.env.layout import (AGENT_BIT, gather_window, OBSTACLE_BIT, REWARD_BIT,
                                              VISITED_BIT, window_offsets)
 import numpy as np
+
+
+def hilbert_bits(h: np.ndarray) -> np.ndarray:
+    """Multi-scale binary encoding of normalised indices `h` in [0, 1]: (len(h), 12) float32."""
+    q = np.rint(np.asarray(h, dtype=np.float64).reshape(-1) * (2 ** HILBERT_BITS - 1))
+    shifts = np.arange(HILBERT_BITS - 1, -1, -1, dtype=np.int64)
+    return ((q.astype(np.int64)[:, None] >> shifts) & 1).astype(np.float32)
 
 
 def build_observation(config: EnvConfig, free_mask: np.ndarray, visited: np.ndarray,
@@ -76,11 +86,14 @@ def build_observation(config: EnvConfig, free_mask: np.ndarray, visited: np.ndar
     centre = np.array([(y + pad) * row + x + pad], dtype=np.int64)
     gather_window(state.ravel(), centre, window_offsets(config.view_size, row), obs)
     col = len(CHANNELS) * config.view_size ** 2
+    if config.needs_hilbert_index and hilbert_index is None:
+        raise ValueError('hilbert_index is required: the config observes the Hilbert index')
     if config.hilbert_index_obs:
-        if hilbert_index is None:
-            raise ValueError('hilbert_index is required: config.hilbert_index_obs is set')
         obs[0, col] = float(hilbert_index)
         col += 1
+    if config.hilbert_bits_obs:
+        obs[0, col:col + HILBERT_BITS] = hilbert_bits(np.float32(hilbert_index))[0]
+        col += HILBERT_BITS
     if config.curve_action_obs:
         if curve_action is None or not 0 <= int(curve_action) < NUM_ACTIONS:
             raise ValueError(f'curve_action must be in 0..{NUM_ACTIONS - 1}, got {curve_action!r}')

@@ -118,8 +118,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--no-guided-exploration', action='store_true',
                    help='explore uniformly (DQN) / by the policy alone (PPO)')
     p.add_argument('--no-shaping', action='store_true', help='no potential-based shaping')
-    p.add_argument('--hilbert-feature', choices=['index', 'direction'], default='index',
-                   help='direction: also append the one-hot curve-guided action')
+    p.add_argument('--hilbert-feature', choices=['index', 'direction', 'bits'], default='index',
+                   help='direction: also append the one-hot curve-guided action; bits: the '
+                        "index's 12 binary digits instead of the scalar (multi-scale)")
+    p.add_argument('--curve-bonus', type=float, default=0.0, metavar='R',
+                   help="the paper's binary r_h: +R for entering the next cell of the curve "
+                        '(Hilbert variants; default 0 = off)')
+    p.add_argument('--new-cell-reward', type=float, default=EnvConfig.new_cell_reward,
+                   metavar='R', help='reward for entering a cell nobody visited (default '
+                                     '%(default)s; 0 = the paper\'s sparse +1 zones only)')
     p.add_argument('--envs', type=int, default=8, help='environment copies on the main grid')
     p.add_argument('--small-envs', type=int, default=0,
                    help='extra copies on 5x5 maps (1 agent, random start) for the Spot grid')
@@ -158,8 +165,12 @@ def check_args(args) -> None:
     cpus = os.cpu_count() or 1
     if args.threads > cpus:
         raise ValueError(f'--threads must be <= {cpus} (the CPUs here), got {args.threads}')
-    if not math.isfinite(args.shaping_alpha):
-        raise ValueError(f'--shaping-alpha must be finite, got {args.shaping_alpha}')
+    for flag in ('--shaping-alpha', '--curve-bonus', '--new-cell-reward'):
+        value = getattr(args, flag[2:].replace('-', '_'))
+        if not math.isfinite(value):
+            raise ValueError(f'{flag} must be finite, got {value}')
+    if args.curve_bonus and not args.algo.startswith('h'):
+        raise ValueError(f'--curve-bonus needs a Hilbert variant (hdqn, hppo), got {args.algo}')
     parse_map_kinds(args.maps, '--maps')
     if args.map_fraction is not None and not args.map:
         raise ValueError('--map-fraction needs --map')
@@ -174,7 +185,9 @@ def variant(args) -> dict:
     """Which Hilbert priors are on, and the algorithm label used in reports."""
     hilbert = args.algo.startswith('h')
     direction = hilbert and args.hilbert_feature == 'direction'
-    label = args.algo + ('+dir' if direction else '')
+    bits = hilbert and args.hilbert_feature == 'bits' and not args.no_state_aug
+    label = args.algo + ('+dir' if direction else '') + ('+bits' if bits else '') + \
+        ('+rh' if hilbert and args.curve_bonus else '')
     for flag, tag in (('no_state_aug', 'no-aug'), ('no_guided_exploration', 'no-guide'),
                       ('no_shaping', 'no-shaping')):
         if hilbert and getattr(args, flag):
@@ -183,16 +196,19 @@ def variant(args) -> dict:
             'state_aug': hilbert and not args.no_state_aug,
             'guided_exploration': hilbert and not args.no_guided_exploration,
             'shaping': hilbert and not args.no_shaping,
-            'direction_feature': direction}
+            'direction_feature': direction, 'bits_feature': bits,
+            'curve_bonus': float(args.curve_bonus) if hilbert else 0.0}
 
 
 def env_config(args, v: dict, gamma: float) -> EnvConfig:
     """Environment settings of the main training grid."""
     return EnvConfig(width=args.grid, height=args.grid, num_agents=args.agents,
                      map_seed=args.seed * 100, map_pool=args.map_pool, map_kinds=args.maps,
-                     hilbert_index_obs=v['state_aug'], curve_action_obs=v['direction_feature'],
+                     hilbert_index_obs=v['state_aug'] and not v['bits_feature'],
+                     hilbert_bits_obs=v['bits_feature'], curve_action_obs=v['direction_feature'],
                      hilbert_shaping=v['shaping'], shaping_alpha=args.shaping_alpha,
-                     shaping_gamma=gamma)
+                     shaping_gamma=gamma, curve_bonus=v['curve_bonus'],
+                     new_cell_reward=args.new_cell_reward)
 
 
 def small_config(cfg: EnvConfig, seed: int) -> EnvConfig:
