@@ -23,6 +23,7 @@
     map_origin_y_m: 0.0
     keep_out_zones: ''            # map frame, the bridge's format and string: their
     keep_out_margin_m: 0.3        # cells are not coverage targets (swarm --keep-out)
+    keep_out_mask: ''             # nav2 keepout filter mask YAML (swarm --keepout-mask)
     policy: 'hppo_dir'            # shipped policy (policies/<name>.*) or 'baseline:<name>'
     policy_seed: 0
     horizon_cells: 8              # moves per plan
@@ -39,6 +40,7 @@
     deadlock_timeout_s: 10.0      # s without a possible plan before lower indices give way
     max_pose_age_s: 1.0           # s, older poses of other robots are ignored
     clearance_m: 1.5              # m, also block cells this near another robot (2 m cells: none)
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)
 
 /**/trajectory:
   ros__parameters:
@@ -67,6 +69,7 @@
     max_start_offset_m: 0.5       # m, refuse trajectories that start farther from the robot
     keep_out_zones: ''            # 'x_min y_min x_max y_max; ...' in metres
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
     setpoint_timeout_s: 2.0
     odom_timeout_s: 0.5
     control_period_s: 0.1
@@ -101,6 +104,7 @@
     seed: 0
     keep_out_zones: ''            # the robot's own no-go rectangles: give it the bridge's
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
 
 /coverage_monitor:
   ros__parameters:
@@ -118,6 +122,7 @@
     map_origin_y_m: 0.0
     keep_out_zones: ''
     keep_out_margin_m: 0.3
+    keep_out_mask: ''             # the same mask file for every node
     robots: 4
     robot_prefix: 'robot_'
     publish_period_s: 1.0
@@ -128,3 +133,4 @@
     unreachable_after_s: 2.0      # s without odometry: unreachable in /coverage/stats
     odom_history: 0               # 0: odometry best effort; N: reliable keep-last N (--hosts)
     lost_after_s: 30.0            # s without odometry: lost, its cells left to the others
+    entry_margin_m: 0.1           # m, a new cell counts once this far inside it (hysteresis)

@@ -19,7 +19,7 @@ The observer of the coverage topics and each robot's odometry, the result, its J
 and the readable table.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 import math
 from typing import Any, Optional
@@ -30,7 +30,7 @@ from hilbert_coverage_ros.runtime import conversions, msgs, qos
 from hilbert_coverage_ros.swarm.config import SwarmConfig
 
 JSON_KEYS = ('robots', 'coverage_ratio', 'redundancy', 'coverage_time_s', 'sim_time_s',
-             'wall_time_s', 'real_time_factor', 'bag')
+             'wall_time_s', 'real_time_factor', 'bag', 'coverable_cells')
 
 
 @dataclass
@@ -107,9 +107,11 @@ class SwarmObserver:
         """Keep the latest coverage map."""
         self.coverage_map = msg
 
-    def lagging_robot(self, t_ns: int) -> Optional[str]:
-        """Return the first robot whose latest odometry is stamped before t_ns, or None."""
+    def lagging_robot(self, t_ns: int, robots: Optional[Sequence[int]] = None) -> Optional[str]:
+        """Return the first robot (of `robots`, default all) whose odometry is older than t_ns."""
         for i, track in enumerate(self.odom_tracks):
+            if robots is not None and i not in robots:
+                continue
             if track.last_t * 1e9 < t_ns - 0.5:
                 return robot_namespace(i)[1:]
         return None
@@ -129,6 +131,7 @@ class SwarmResult:
     real_time_factor: float
     bag: Optional[str]
     rows: list  # per robot: {robot, cells_first_visited, path_length_m, time_s}
+    coverable_cells: int = 0  # the monitor's free cells: the map less keep-out areas, pockets
     callback_errors: int = 0
     extra: dict = field(default_factory=dict)  # runtime-specific keys added to the JSON
 
@@ -153,6 +156,7 @@ def swarm_result(config: SwarmConfig, observer: SwarmObserver, sim_time_s: float
         robots=config.robots, covered=observer.covered,
         coverage_ratio=float(swarm.get('coverage_ratio', 0.0)),
         redundancy=float(swarm.get('redundancy', 0.0)),
+        coverable_cells=int(swarm.get('free_cells', 0)),
         coverage_time_s=float(swarm.get('coverage_time_s', 0.0)),
         sim_time_s=round(sim_time_s, 3), wall_time_s=round(wall_s, 3),
         real_time_factor=round(sim_time_s / wall_s, 2) if wall_s > 0 else 0.0,
