@@ -17,9 +17,11 @@
 import json
 
 from hilbert_coverage_ros.core.grid import GridMap
+from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.env.config import EnvConfig, HILBERT_BITS
 from hilbert_coverage_ros.env.core import CoverageCore, curve_bonus
 from hilbert_coverage_ros.env.observation import build_observation, hilbert_bits
+from hilbert_coverage_ros.planners.actions import make_action_source
 from hilbert_coverage_ros.policy import load_policy
 from hilbert_coverage_ros.rl.train import main
 import numpy as np
@@ -102,6 +104,14 @@ def test_bits_policy_saves_and_loads_with_its_spec(tmp_path, capsys):
     spec = dict(policy.observation_spec, width=101)
     with pytest.raises(ValueError, match='width'):
         EnvConfig().with_observation_spec(spec)
+    # a planner acting with it observes the bits of its cell's index (planners.actions)
+    grid_map = CoverageCore(config.replace(width=8, height=8), num_envs=1).layouts[0].grid_map
+    indexer = HilbertIndexer(grid_map.free_mask)
+    source = make_action_source(str(tmp_path / 'pol' / 'b'), grid_map, indexer)
+    cell = np.argwhere(grid_map.free_mask)[-1][::-1]
+    obs = source.observation(np.zeros_like(grid_map.free_mask), cell)
+    assert obs[100:].tolist() == hilbert_bits(indexer.index(*cell))[0].tolist()
+    assert 0 <= source(np.zeros_like(grid_map.free_mask), cell) < 5
     from hilbert_coverage_ros.rl import evaluate
     out = tmp_path / 'e.json'
     assert evaluate.main(['--policy', str(tmp_path / 'pol' / 'b'), '--agents', '2', '--grid',

@@ -57,7 +57,7 @@ class PolicyActions:
             curve_action, self.pointer = curve_guided_action(
                 self.grid_map.free_mask, visited, self.indexer.cells, (x, y), self.pointer,
                 self.borders)
-        hilbert_index = self.indexer.index(x, y) if self.config.hilbert_index_obs else None
+        hilbert_index = self.indexer.index(x, y) if self.config.needs_hilbert_index else None
         return env.build_observation(
             self.config, self.grid_map.free_mask, visited, (x, y),
             reward_mask=self.grid_map.reward_mask, other_agents=self.other_agents,
