@@ -70,7 +70,7 @@ def hilbert_shaping(h: np.ndarray, h_next: np.ndarray, gamma: float,
 
 def curve_bonus(rank: np.ndarray, rank_next: np.ndarray, bonus: float) -> np.ndarray:
     """
-    The paper's binary r_h (Sec. IV-C): `bonus` where rank_next == rank + 1, else 0 (float32).
+    Return the paper's binary r_h (Sec. IV-C): `bonus` where rank_next == rank + 1, else 0.
 
     `rank`, `rank_next` are the positions along the obstacle-aware Hilbert order of the cells
     before and after the step.

@@ -126,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
                         '(Hilbert variants; default 0 = off)')
     p.add_argument('--new-cell-reward', type=float, default=EnvConfig.new_cell_reward,
                    metavar='R', help='reward for entering a cell nobody visited (default '
-                                     '%(default)s; 0 = the paper\'s sparse +1 zones only)')
+                                     "%(default)s; 0 = the paper's sparse +1 zones only)")
     p.add_argument('--envs', type=int, default=8, help='environment copies on the main grid')
     p.add_argument('--small-envs', type=int, default=0,
                    help='extra copies on 5x5 maps (1 agent, random start) for the Spot grid')
