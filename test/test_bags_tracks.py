@@ -32,6 +32,9 @@ def test_distance_to_polyline_cases():
         np.hypot(points[:, 0] - 1.0, points[:, 1] - 1.0))
     with pytest.raises(ValueError):
         tracks.distance_to_polyline(points, np.zeros((0, 2)))
+    # A segment so short that 1 / length² overflows (found by hypothesis): a point, not NaN.
+    tiny = np.array([[0.0, 5.333272120481618e-157], [0.0, 0.0]])
+    assert tracks.distance_to_polyline(tiny[:1], tiny).tolist() == [0.0]
 
 
 @settings(max_examples=50, deadline=None)

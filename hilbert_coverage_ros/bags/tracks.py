@@ -39,7 +39,9 @@ def distance_to_polyline(points: np.ndarray, vertices: np.ndarray) -> np.ndarray
     starts = vertices[:-1] if len(vertices) > 1 else vertices
     spans = np.diff(vertices, axis=0) if len(vertices) > 1 else np.zeros((1, 2))
     span_sq = np.einsum('ij,ij->i', spans, spans)
-    inv_sq = np.divide(1.0, span_sq, out=np.zeros_like(span_sq), where=span_sq > 0.0)
+    # A segment too short for 1 / length² to be finite (below 1.5e-154 m) counts as its start.
+    inv_sq = np.divide(1.0, span_sq, out=np.zeros_like(span_sq),
+                       where=span_sq > np.finfo(np.float64).tiny)
     out = np.empty(len(points))
     block = max(1, DISTANCE_BLOCK // len(starts))
     for lo in range(0, len(points), block):
