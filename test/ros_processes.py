@@ -33,21 +33,46 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def processes_in_domain(domain_id: int) -> list:
-    """Return the pids of live processes (not this one) whose environment has the domain id."""
-    marker = f'ROS_DOMAIN_ID={domain_id}'.encode()
-    found = []
+def _ancestors() -> set:
+    """Return the pids of this process and of those above it (pytest, colcon, the shell)."""
+    pids, pid = set(), os.getpid()
+    while pid > 1 and pid not in pids:
+        pids.add(pid)
+        try:
+            pid = int(Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            break
+    return pids
+
+
+def _domains_by_process() -> dict:
+    """Return {pid: ROS_DOMAIN_ID} of the live processes, less this one and its ancestors."""
+    skip = _ancestors()
+    found = {}
     for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+        if not entry.name.isdigit() or int(entry.name) in skip:
             continue
         try:
             environ = (entry / 'environ').read_bytes().split(b'\0')
             state = (entry / 'stat').read_text().rsplit(')', 1)[1].split()[0]
         except OSError:
             continue
-        if marker in environ and state != 'Z':
-            found.append(int(entry.name))
+        if state == 'Z':
+            continue
+        for item in environ:
+            if item.startswith(b'ROS_DOMAIN_ID='):
+                found[int(entry.name)] = item[len(b'ROS_DOMAIN_ID='):].decode(errors='replace')
     return found
+
+
+def processes_in_domain(domain_id: int) -> list:
+    """
+    Return the pids of live processes whose environment has the domain id.
+
+    This process and its ancestors are never counted: the test runner's own ROS_DOMAIN_ID
+    (scripts/test exports one) must not make colcon or pytest a leftover to kill.
+    """
+    return [pid for pid, domain in _domains_by_process().items() if domain == str(domain_id)]
 
 
 def domain_environment(domain_id: int) -> dict:
@@ -66,8 +91,15 @@ def domain_environment(domain_id: int) -> dict:
 
 
 def random_domain_id() -> int:
-    """Return a domain id for one test (Fast DDS admits 0-232 on its default ports)."""
-    return random.SystemRandom().randint(1, 200)
+    """
+    Return a free domain id for one test (Fast DDS admits 0-232 on its default ports).
+
+    Free: not this process's own ROS_DOMAIN_ID and no live process in it, so the test's
+    leftover check can neither see nor kill anything that it did not start.
+    """
+    taken = set(_domains_by_process().values()) | {os.environ.get('ROS_DOMAIN_ID', '0')}
+    free = [d for d in range(1, 201) if str(d) not in taken]
+    return random.SystemRandom().choice(free)
 
 
 def kill_leftovers(domain_id: int) -> list:
