@@ -19,6 +19,7 @@ case "$variant" in
   hppo_rh) flags=(--algo hppo --curve-bonus "$R_H") ;;  # r_h beside Phi
   hppo_rh_nophi) flags=(--algo hppo --curve-bonus "$R_H" --no-shaping) ;;  # r_h instead of Phi
   hppo_bits) flags=(--algo hppo --hilbert-feature bits) ;;  # 12 index bits instead of the scalar
+  hdqn) flags=(--algo hdqn) ;;  # the baseline of the H-DQN levers, trained the same way
   hdqn_rh) flags=(--algo hdqn --curve-bonus "$R_H") ;;
   hdqn_bits) flags=(--algo hdqn --hilbert-feature bits) ;;
   dqn_nonew | hdqn_nonew | ppo_nonew | hppo_nonew | hppo_dir_nonew)

@@ -96,6 +96,22 @@ def test_planner_resends_a_plan_the_robot_made_no_progress_on():
     assert planner.update(3.5) is None  # moving again: periodic re-plans wait until settled
 
 
+def test_a_robot_walking_steps_slower_than_the_period_is_not_sent_its_plan_again():
+    """Rest-to-rest steps: a 2 m cell takes longer than a period, with rests (settled) between."""
+    free = np.ones((1, 6), dtype=bool)
+    planner = RobotPlanner(free, always(EAST), horizon=3, stall_steps=2, replan_period_s=1.0)
+    planner.observe_cell(np.array([0, 0]))
+    assert planner.update(0.0).reason == 'no_plan'
+    for now in (1.0, 2.0, 3.0):  # a step (moving), then a rest, in the same cell each period
+        planner.observe_cell(np.array([0, 0]), settled=False)
+        planner.observe_cell(np.array([0, 0]), settled=True)
+        assert planner.update(now) is None
+    assert planner.plans_published == 1
+    planner.observe_cell(np.array([0, 0]), settled=True)  # then it stands still a whole period
+    again = planner.update(4.0)
+    assert again is not None and again.reason == 'no_progress'
+
+
 @settings(max_examples=50, deadline=None)
 @given(x=st.floats(-10, 10), y=st.floats(-10, 10))
 def test_locate_agrees_with_the_grid_convention(x, y):

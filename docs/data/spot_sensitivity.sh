@@ -2,9 +2,8 @@
 # The paper's Spot sensitivity study (issue 15 item 5), as run for docs/results.md: each
 # (linear step, turn step, method) of spot_experiment in its own call (JOBS at a time), then
 # merged into one sweep: docs/data/spot_sensitivity.json (the spot_experiment --json layout) and
-# .md (its table). The Hilbert sweep gets 5 runs at every step pair and H-PPO + direction at
-# 0.25 m; every other cell one run (seed 0): on 2 shared cores the machine allowed no more by the
-# deadline. A job whose bag folder exists is skipped, so a second call resumes and re-merges.
+# .md (its table). Every cell gets 5 runs (simulator seeds 0..4). A job whose bag folder exists
+# is skipped, so a second call resumes and re-merges.
 # Then the checks of docs/results.md, into the .md: the Hilbert sweep at every pair with the
 # planner's replan_period_s 60 s instead of 5 s (one run each); the entry margin against the
 # odometry flicker on the Hilbert sweep's bags; the trajectory node's duration of its plan.
@@ -14,16 +13,12 @@ out=${1:?usage: $0 OUT_DIR}
 mkdir -p "$out/json"
 jobs() {  # step turn runs method, one job a line, in the order they are started
   local step turn method
-  for step in 0.25 0.35; do for turn in 15 30; do
-    printf '%s\t%s\t5\tHilbert sweep\n' "$step" "$turn"
-  done; done
-  printf '0.25\t%s\t5\tH-PPO + direction\n' 15 30
-  for method in 'H-DQN' 'H-PPO' 'DQN' 'PPO' 'H-DQN + direction'; do
+  for method in 'Hilbert sweep' 'H-PPO + direction' 'H-DQN' 'H-PPO' 'DQN' 'PPO' \
+      'H-DQN + direction'; do
     for step in 0.25 0.35; do for turn in 15 30; do
-      printf '%s\t%s\t1\t%s\n' "$step" "$turn" "$method"
+      printf '%s\t%s\t5\t%s\n' "$step" "$turn" "$method"
     done; done
   done
-  printf '0.35\t%s\t1\tH-PPO + direction\n' 15 30
 }
 jobs | OUT="$out" PY="${PYTHON:-python}" xargs -P "${JOBS:-6}" -d '\n' -n 1 bash -c '
   IFS=$'"'"'\t'"'"' read -r step turn runs method <<< "$0"
@@ -79,7 +74,7 @@ runs = '5 runs per method (simulator seeds 0..4)'
 description = se.SpotTrial().description(steps=False)
 assert runs in description
 table = se.sweep_table(merged, trials) + '\n\n' + description.replace(
-    runs, 'the runs of each row as "runs covered" says (run k: simulator seed k)')
+    runs, '5 runs per row (run k: simulator seed k)')
 checks = ['', 'With replan_period_s 60 s (the Hilbert sweep, one run per pair):', '',
           (out / 'replan60.md').read_text(encoding='utf-8').split('\n\n')[0], '']
 margins = (0.0, 0.005, 0.01, 0.02, 0.1)

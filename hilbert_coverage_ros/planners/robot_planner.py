@@ -71,6 +71,7 @@ class PlanInForce:
     progress: int = 0  # index into cells of the robot's latest cell
     stamp_s: float = -np.inf  # when it was published or last confirmed by a periodic re-plan
     progress_at_stamp: int = 0  # progress at stamp_s
+    moved_since_stamp: bool = False  # the robot was seen moving (not settled) since stamp_s
     progress_cell: Optional[tuple] = None  # the cell (x, y) `progress` was found for
 
     @property
@@ -178,6 +179,8 @@ class RobotPlanner:
             self.model.mark(cell)
             self.cell = cell
         self.settled = bool(settled)
+        if not self.settled:
+            self.plan.moved_since_stamp = True
 
     def take_over(self, pointer: int) -> None:
         """
@@ -213,7 +216,9 @@ class RobotPlanner:
 
         A periodic re-plan that only extends the plan in force is not published while the robot
         progresses along it (it keeps executing without a restart), but it restarts the period;
-        without progress over a whole period it is published ('no_progress'). Periodic and
+        progress is a new cell of the plan or motion (a robot walking rest-to-rest steps may
+        need longer than a period per cell). A robot that stood still on the plan for a whole
+        period (a watchdog stop, say) gets it again ('no_progress'). Periodic and
         end-of-plan re-plans wait until the robot is settled; leaving the plan re-plans at once.
         """
         if self.cell is None or self.complete:
@@ -249,9 +254,11 @@ class RobotPlanner:
             return None
         if reason == 'period':
             if plans_agree(self.plan.remaining, plan.cells) and (
-                    self.plan.progress > self.plan.progress_at_stamp):
+                    self.plan.progress > self.plan.progress_at_stamp
+                    or self.plan.moved_since_stamp):
                 self.plan.stamp_s = now_s
                 self.plan.progress_at_stamp = self.plan.progress
+                self.plan.moved_since_stamp = False
                 return None
             if plans_agree(self.plan.remaining, plan.cells):
                 reason = 'no_progress'  # stopped on the plan (a watchdog stop, say): resend
