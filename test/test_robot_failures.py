@@ -14,9 +14,12 @@
 
 """Tests of robots that fail in the swarm: --fail-robot, the monitor's report, the take-over."""
 
+import json
+from pathlib import Path
 import sys
 
 from hilbert_coverage_ros import orchestrator
+from hilbert_coverage_ros.bags.reader import BagStream
 from hilbert_coverage_ros.core.coverage_tracking import CoverageTracker, LOST, REACHABLE
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.nodes.coverage_monitor import lost_robots, RobotLink, stats_statuses
@@ -125,3 +128,29 @@ def test_take_over_moves_the_pointer_and_the_next_plan_follows_it():
     # Straight for cell 10 of the order (BFS), not on along 1, 2, 3.
     distance = np.abs(again.cells - indexer.cells[10]).sum(axis=1)
     assert (np.diff(distance) == -1).all(), again.cells
+
+
+@pytest.mark.parametrize('robots, grid, failures', [
+    (2, 6, ['1@8']), (2, 6, ['0@8']), (3, 8, ['1@10', '2@30'])])
+def test_survivors_cover_every_cell_after_robots_fail_in_the_swarm(
+        robots, grid, failures, tmp_path):
+    """The swarm end to end: the lost robots' cells are covered, and they move no more."""
+    params = tmp_path / 'params.yaml'
+    text = (Path(__file__).resolve().parent.parent / 'params' / 'swarm.yaml').read_text()
+    params.write_text(text.replace('lost_after_s: 30.0', 'lost_after_s: 10.0'), encoding='utf-8')
+    summary_path, bag = tmp_path / 'summary.json', tmp_path / 'bag'
+    args = ['--runtime', 'sim', '--robots', str(robots), '--grid', str(grid), '--density', '0',
+            '--params', str(params), '--bag', str(bag), '--json', str(summary_path),
+            '--no-plot', '--max-sim-time', '600']
+    assert orchestrator.main(args + [f'--fail-robot={f}' for f in failures]) == 0
+    summary = json.loads(summary_path.read_text(encoding='utf-8'))
+    assert summary['coverage_ratio'] == 1.0
+    faults = [parse_fault('fail', f) for f in failures]
+    assert [(e['t_s'], e['robot']) for e in summary['failures']] == [
+        (f.at_s, f'robot_{f.robot}') for f in faults]
+    last_pose = {}
+    for topic, _, stamp_ns, _ in BagStream(bag).messages(
+            lambda topic, _: topic.endswith('/ground_truth')):
+        last_pose[topic] = stamp_ns * 1e-9
+    for fault in faults:  # its simulator stopped with its bridge: no ground truth after
+        assert last_pose[f'/robot_{fault.robot}/ground_truth'] <= fault.at_s + 0.1

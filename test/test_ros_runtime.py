@@ -113,6 +113,28 @@ def test_one_robot_covers_a_small_map_over_dds_and_the_bag_scores_the_same(domai
     assert swarm['coverage_time_s'] == pytest.approx(summary['coverage_time_s'], abs=0.5)
 
 
+def test_a_failed_robot_is_dropped_and_the_survivor_covers_its_cells_over_dds(domain, tmp_path):
+    params = tmp_path / 'params.yaml'
+    text = (Path(__file__).resolve().parent.parent / 'params' / 'swarm.yaml').read_text()
+    params.write_text(text.replace('lost_after_s: 30.0', 'lost_after_s: 10.0'), encoding='utf-8')
+    proc = subprocess.run(
+        swarm_args(tmp_path, '--robots', '2', '--grid', '4', '--density', '0', '--params',
+                   str(params), '--max-sim-time', '300', '--fail-robot', '1@6'),
+        env=domain_environment(domain), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    assert proc.returncode == 0, proc.stderr[-3000:]  # a bridge that fails is no node failure
+    assert 'robot_1 lost' in proc.stderr, proc.stderr[-3000:]
+    summary = json.loads((tmp_path / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['coverage_ratio'] == 1.0
+    assert summary['failures'] == [{'t_s': 6.0, 'robot': 'robot_1', 'event': 'bridge failed'}]
+    for name in ('robot_1/spot_bridge', 'robot_1/kinematic_sim'):
+        assert summary['processes'][name]['exit'] == -signal.SIGKILL, name
+    assert summary['processes']['robot_0/spot_bridge']['exit'] == 0
+    with Reader(tmp_path / 'bag') as reader:
+        stamps = [stamp * 1e-9 for connection, stamp, _ in reader.messages()
+                  if connection.topic == '/robot_1/ground_truth']
+    assert stamps and max(stamps) < 6.0 + 1.0  # its simulator went with its bridge
+
+
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_a_stop_signal_ends_every_child_and_the_bag_stays_readable(domain, tmp_path, sig):
     proc = subprocess.Popen(swarm_args(tmp_path, '--robots', '1', '--grid', '8'),

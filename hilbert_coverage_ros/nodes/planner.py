@@ -209,8 +209,10 @@ class PlannerNode:
         for index, x, y in fresh:
             cell = np.array(grid.point_cell(x, y, self.map.resolution, self.map.origin),
                             dtype=np.int64)
-            neighbours.append(Neighbour(index, cell, reserved_cells(
-                self.neighbour_plans.get(index, cell[None, :]), cell, p.reserve_moves)))
+            # A lost robot's last plan is void: it holds only the cell where it fell.
+            plan = cell[None, :] if index in self.lost else self.neighbour_plans.get(
+                index, cell[None, :])
+            neighbours.append(Neighbour(index, cell, reserved_cells(plan, cell, p.reserve_moves)))
         constraints = plan_constraints(
             self.map.free_mask.shape, self.member[1], self.planner.cell, neighbours,
             waited_s=waited, deadlock_timeout_s=p.deadlock_timeout_s, idle=self.planner.idle,
