@@ -14,7 +14,10 @@
 
 """Tests of the obstacle-aware Hilbert order of a map's free cells."""
 
+from hilbert_coverage_ros.core.coarsen import coarsen
 from hilbert_coverage_ros.core.curve import count_jumps, curve
+from hilbert_coverage_ros.core.floor_plan import FloorPlanSpec, render_floor_plan
+from hilbert_coverage_ros.core.grid import Borders
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -65,6 +68,56 @@ def test_indexer_repairs_jumps_on_a_random_map():
     indexer = HilbertIndexer(free_mask)
     assert indexer.jumps_after < indexer.jumps_before
     assert not indexer.cells.flags.writeable and not indexer.rank.flags.writeable
+
+
+def _walls(free_mask: np.ndarray, east_closed, north_closed) -> Borders:
+    """Return the borders of `free_mask` with the given ones closed (walls between cells)."""
+    open_borders = Borders.of(free_mask)
+    east, north = open_borders.east.copy(), open_borders.north.copy()
+    east[east_closed] = False
+    north[north_closed] = False
+    return Borders(east=east, north=north)
+
+
+def test_a_count_of_jumps_with_borders_counts_a_step_through_a_wall():
+    cells = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
+    walls = _walls(np.ones((2, 2), bool), np.array([[False], [True]]), np.zeros((1, 2), bool))
+    assert count_jumps(cells) == 0 and count_jumps(cells, walls) == 1
+    assert count_jumps(cells, Borders.of(np.ones((2, 2), bool))) == 0
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_on_a_floor_plan_the_order_steps_through_fewer_walls(seed):
+    # A coarsened office: rooms whose walls run between free cells, joined by doors.
+    plan = render_floor_plan(FloorPlanSpec(width_m=20.0, height_m=14.0, seed=seed))
+    grid_map = coarsen(plan.image)
+    walls = grid_map.borders
+    blind = HilbertIndexer(grid_map.free_mask)
+    aware = HilbertIndexer(grid_map.free_mask, walls)
+    assert aware.jumps_after == count_jumps(aware.cells, walls) < count_jumps(blind.cells, walls)
+    assert sorted(map(tuple, aware.cells.tolist())) == sorted(map(tuple, blind.cells.tolist()))
+
+
+def test_every_border_open_is_the_order_without_borders():
+    free = np.random.default_rng(1).random((12, 10)) >= 0.2
+    assert np.array_equal(HilbertIndexer(free, Borders.of(free)).cells,
+                          HilbertIndexer(free).cells)
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(2, 10), st.integers(2, 10)),
+              elements=st.sampled_from([True, True, True, False])), st.data())
+def test_walls_never_add_jumps_and_every_free_cell_stays_ordered_once(free_mask, data):
+    assume(free_mask.any())
+    height, width = free_mask.shape
+    east_closed = data.draw(arrays(np.bool_, (height, width - 1)))
+    north_closed = data.draw(arrays(np.bool_, (height - 1, width)))
+    walls = _walls(free_mask, east_closed, north_closed)
+    indexer = HilbertIndexer(free_mask, walls)
+    cells = indexer.cells
+    assert len(np.unique(cells[:, 1] * width + cells[:, 0])) == int(free_mask.sum())
+    assert np.all(free_mask[cells[:, 1], cells[:, 0]])
+    assert indexer.jumps_after == count_jumps(cells, walls) <= indexer.jumps_before
 
 
 @pytest.mark.parametrize('free_mask, match', [

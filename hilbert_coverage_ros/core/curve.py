@@ -19,7 +19,9 @@ Cells are ``(N, 2)`` integer arrays of ``(x, y)``, ``x`` the column and ``y`` th
 """
 
 import functools
+from typing import Optional
 
+from hilbert_coverage_ros.core.grid import Borders
 import numpy as np
 
 
@@ -103,9 +105,12 @@ def curve(width: int, height: int) -> np.ndarray:
     return _curve(_check_side('width', width), _check_side('height', height))
 
 
-def count_jumps(cells: np.ndarray) -> int:
+def count_jumps(cells: np.ndarray, borders: Optional[Borders] = None) -> int:
     """
     Return how many consecutive pairs of ``cells`` ((N, 2) integers) are not 4-adjacent.
+
+    With ``borders`` (``core.grid.Borders``), 4-adjacent cells across a closed border (a wall
+    between two free cells of a coarsened map) count as a jump too.
 
     Raises
     ------
@@ -117,13 +122,26 @@ def count_jumps(cells: np.ndarray) -> int:
     if cells.ndim != 2 or cells.shape[1] != 2 or cells.dtype.kind not in 'iu':
         raise ValueError(
             f'cells must be an (N, 2) integer array, got shape {cells.shape} dtype {cells.dtype}')
-    steps = np.abs(np.diff(cells.astype(np.int64), axis=0)).sum(axis=1)
-    return int(np.count_nonzero(steps != 1))
+    cells = cells.astype(np.int64)
+    steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    jumps = steps != 1
+    if borders is not None and len(cells) > 1:
+        a, b = cells[:-1], cells[1:]
+        low = np.minimum(a, b)
+        east = (steps == 1) & (a[:, 1] == b[:, 1])
+        north = (steps == 1) & (a[:, 0] == b[:, 0])
+        jumps[east] |= ~borders.east[low[east, 1], low[east, 0]]
+        jumps[north] |= ~borders.north[low[north, 1], low[north, 0]]
+    return int(np.count_nonzero(jumps))
 
 
-def reduce_jumps(order: np.ndarray, width: int) -> np.ndarray:
+def reduce_jumps(order: np.ndarray, width: int,
+                 borders: Optional[Borders] = None) -> np.ndarray:
     """
     Re-order cells (flat ids ``y * width + x``) by local moves while a move removes jumps.
+
+    With ``borders`` (``core.grid.Borders``) only the open borders join 4-neighbours: a step
+    through a wall is a jump like any other, and the moves below step only through doors.
 
     Two kinds of move are tried at each jump ``A -> B`` (positions ``a``, ``a + 1``):
 
@@ -153,6 +171,16 @@ def reduce_jumps(order: np.ndarray, width: int) -> np.ndarray:
         position[cell] = p
     col = [cell % width for cell in range(size)]
     row = [cell // width for cell in range(size)]
+
+    def joined(ci: int, cj: int) -> bool:
+        # Whether 4-neighbours ci and cj share an open border (every one without `borders`).
+        if borders is None:
+            return True
+        lo = min(ci, cj)
+        if row[ci] == row[cj]:
+            return bool(borders.east[row[lo], col[lo]])
+        return bool(borders.north[row[lo], col[lo]])
+
     # The free 4-neighbours of each cell never change; only their positions do.
     neighbours = {}
     for cell in seq:
@@ -161,7 +189,8 @@ def reduce_jumps(order: np.ndarray, width: int) -> np.ndarray:
             candidates.append(cell - 1)
         if col[cell] + 1 < width:
             candidates.append(cell + 1)
-        neighbours[cell] = [c for c in candidates if 0 <= c < size and position[c] >= 0]
+        neighbours[cell] = [c for c in candidates
+                            if 0 <= c < size and position[c] >= 0 and joined(cell, c)]
 
     def apart(i: int, j: int) -> int:
         # Cost of the step between positions i and j: 0 when 4-adjacent (or when one end is
@@ -170,7 +199,7 @@ def reduce_jumps(order: np.ndarray, width: int) -> np.ndarray:
             return 0
         ci, cj = seq[i], seq[j]
         length = abs(col[ci] - col[cj]) + abs(row[ci] - row[cj])
-        return 0 if length == 1 else jump_weight + length
+        return 0 if length == 1 and joined(ci, cj) else jump_weight + length
 
     def neighbour_positions(cell: int) -> list:
         return [position[c] for c in neighbours[cell]]
@@ -223,7 +252,9 @@ def reduce_jumps(order: np.ndarray, width: int) -> np.ndarray:
         improved = False
         ids = np.asarray(seq)
         steps = np.abs(np.diff(ids % width)) + np.abs(np.diff(ids // width))
-        for a in np.flatnonzero(steps != 1).tolist():
+        walls = [] if borders is None else [a for a in np.flatnonzero(steps == 1).tolist()
+                                            if not joined(seq[a], seq[a + 1])]
+        for a in sorted(np.flatnonzero(steps != 1).tolist() + walls):
             if failed_after.get(a) == moves or not apart(a, a + 1):
                 continue
             move = best_move(a)

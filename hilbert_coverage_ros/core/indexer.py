@@ -17,6 +17,7 @@
 from typing import Optional, Union
 
 from hilbert_coverage_ros.core.curve import count_jumps, curve, reduce_jumps
+from hilbert_coverage_ros.core.grid import Borders
 from hilbert_coverage_ros.core.hilbert import check_integers, IntOrArray
 import numpy as np
 
@@ -27,9 +28,10 @@ class HilbertIndexer:
 
     The order starts from :func:`curve` over the whole map with obstacle cells dropped; every
     obstacle that cuts the curve leaves a *jump* (consecutive free cells that are not
-    4-adjacent). Local moves then re-order the cells around the obstacles (the
-    paper's "reindex around occlusions"): segment reversals and segment transfers, each accepted
-    only when it removes a jump or, with as many jumps, shortens them, until none is. Jumps that
+    4-adjacent, or adjacent across a closed border). Local moves then re-order the cells around
+    the obstacles (the paper's "reindex around occlusions"): segment reversals and segment
+    transfers, each accepted only when it removes a jump or, with as many jumps, shortens them,
+    until none is. Jumps that
     remain are ones these local moves cannot remove (dead-end cells, separate free regions,
     detours that need a longer rearrangement).
 
@@ -49,9 +51,13 @@ class HilbertIndexer:
 
     """
 
-    def __init__(self, free_mask: np.ndarray) -> None:
+    def __init__(self, free_mask: np.ndarray, borders: Optional[Borders] = None) -> None:
         """
         Order the free cells of ``free_mask`` (bool ``[row, col]``, True where free).
+
+        With ``borders`` (``GridMap.borders``) the order steps only through open borders: a
+        wall between two free cells of a coarsened floor plan is a jump to reorder around,
+        like an obstacle cell. Without, every border between two free cells is open.
 
         Raises
         ------
@@ -72,11 +78,11 @@ class HilbertIndexer:
         self.free_mask.setflags(write=False)
         full = curve(width, height)
         plain = full[mask[full[:, 1], full[:, 0]]]
-        self.jumps_before = count_jumps(plain)
-        ordered = reduce_jumps(plain[:, 1] * width + plain[:, 0], width)
+        self.jumps_before = count_jumps(plain, borders)
+        ordered = reduce_jumps(plain[:, 1] * width + plain[:, 0], width, borders)
         self.cells = np.stack([ordered % width, ordered // width], axis=1)
         self.cells.setflags(write=False)
-        self.jumps_after = count_jumps(self.cells)
+        self.jumps_after = count_jumps(self.cells, borders)
         rank = np.full(mask.shape, -1, dtype=np.int64)
         rank[self.cells[:, 1], self.cells[:, 0]] = np.arange(len(self.cells))
         rank.setflags(write=False)

@@ -51,7 +51,7 @@ class MapLayout:
         self.pad = pad
         self.row = self.width + 2 * pad  # padded row stride
         self.size = (self.height + 2 * pad) * self.row  # padded cells
-        self.indexer = HilbertIndexer(free)
+        self.indexer = HilbertIndexer(free, grid_map.borders)
         self.free_count = len(self.indexer)
         padded = padded_map(grid_map, pad)
         padded_free = padded.free_mask

@@ -114,7 +114,7 @@ class PlannerNode:
         self.node = node
         self.params = p = declare_params(node, PlannerParams)
         self.map = map_from_params(p)
-        self.indexer = indexer = HilbertIndexer(self.map.free_mask)
+        self.indexer = indexer = HilbertIndexer(self.map.free_mask, self.map.borders)
         self.planner = RobotPlanner(
             self.map.free_mask, make_action_source(p.policy, self.map, indexer, p.policy_seed),
             horizon=p.horizon_cells, stall_steps=p.stall_steps, replan_period_s=p.replan_period_s,

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from hilbert_coverage_ros import graph
-from hilbert_coverage_ros.core.grid import cell_to_point
+from hilbert_coverage_ros.core.grid import Borders, cell_to_point
 from hilbert_coverage_ros.core.indexer import HilbertIndexer
 from hilbert_coverage_ros.graph import MONITOR, RECORDER, robot_namespace
 from hilbert_coverage_ros.robots.keepout_mask import load_keepout_mask
@@ -154,7 +154,8 @@ def swarm_map(config: SwarmConfig, sections: dict) -> Any:
     return map_from_params(planner_map_params(config, sections))
 
 
-def start_cells(free_mask: np.ndarray, robots: int) -> np.ndarray:
+def start_cells(free_mask: np.ndarray, robots: int,
+                borders: Optional[Borders] = None) -> np.ndarray:
     """
     Return (robots, 2) distinct free start cells (x, y).
 
@@ -162,7 +163,7 @@ def start_cells(free_mask: np.ndarray, robots: int) -> np.ndarray:
     environment's 'hilbert' start rule. `free_mask` is the map the robots may cover
     (swarm_map), so no robot starts in a keep-out zone or a pocket it cuts off.
     """
-    cells = HilbertIndexer(free_mask).cells
+    cells = HilbertIndexer(free_mask, borders).cells
     if robots > len(cells):
         raise ValueError(f'--robots {robots}: the map has only {len(cells)} free cells')
     return cells[(np.arange(robots) * len(cells)) // robots]
@@ -176,8 +177,8 @@ def start_sections(config: SwarmConfig, sections: dict) -> dict:
     i, so that no two robots draw the same odometry noise and drift.
     """
     grid_map = swarm_map(config, sections)
-    points = cell_to_point(start_cells(grid_map.free_mask, config.robots), grid_map.resolution,
-                           grid_map.origin)
+    cells = start_cells(grid_map.free_mask, config.robots, grid_map.borders)
+    points = cell_to_point(cells, grid_map.resolution, grid_map.origin)
     base_seed = graph.NODES['kinematic_sim'].params_class().seed
     out = {}
     for i, (x, y) in enumerate(points.tolist()):
