@@ -31,6 +31,7 @@
     replan_period_s: 5.0
     settle_radius_m: 0.2
     stop_speed_mps: 0.05
+    stop_turn_rate_rps: 0.05      # turning faster than this is progress on the plan
     use_shared_coverage: true     # read /coverage/map
     odom_frame: 'odom'
     map_frame: 'map'

@@ -38,6 +38,21 @@ def test_a_robot_reserves_its_cell_and_its_next_moves_only():
     assert keep_apart.reserved_cells(plan, (7, 7), 2).tolist() == [[7, 7]]  # off its plan
 
 
+def test_a_robot_about_to_walk_out_and_back_is_not_taken_for_idle():
+    # Into a dead end and back (office corridor, 2026-12-22): reserving only after the last
+    # visit of its cell made it look idle, so a robot facing it planned into the same cell and
+    # both bridges held for good.
+    plan = cells((8, 4), (9, 4), (8, 4))
+    reserved = keep_apart.reserved_cells(plan, (8, 4), 3)
+    assert reserved.tolist() == [[8, 4], [9, 4]] and not Neighbour(1, plan[0], reserved).idle
+    c = plan_constraints((6, 12), 3, (10, 4), [Neighbour(1, plan[0], reserved)], waited_s=0.0,
+                         deadlock_timeout_s=10.0, idle=False)
+    assert c.blocked[4, 9] and c.blocked[4, 8]
+    loop = cells((0, 0), (1, 0), (1, 1), (0, 1), (0, 0), (0, 2))
+    assert keep_apart.reserved_cells(loop, (0, 0), 2).tolist() == [
+        [0, 0], [1, 0], [1, 1], [0, 2]]
+
+
 def test_other_robots_cells_and_reservations_are_blocked_never_the_own_cell():
     other = Neighbour(1, np.array([3, 0]), cells((3, 0), (2, 0), (1, 0)))
     c = plan_constraints((3, 5), 0, (0, 0), [other], waited_s=0.0, deadlock_timeout_s=10.0,

@@ -45,7 +45,7 @@ from hilbert_coverage_ros.graph import (
     MAP_TOPIC, ODOM_TOPIC, STATS_TOPIC, SWARM_POSES_TOPIC, WAYPOINTS_TOPIC)
 from hilbert_coverage_ros.nodes.common import (
     check_frame, check_fresh, check_position, guarded, map_from_params, MapParams, MAX_SPEED_MPS,
-    MAX_TIME_S, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
+    MAX_TIME_S, MAX_TURN_RATE_RADPS, MIN_TIME_S, now_ns, NS_PER_S, Rejected)
 from hilbert_coverage_ros.nodes.coverage_monitor import lost_robots
 from hilbert_coverage_ros.planners.actions import make_action_source
 from hilbert_coverage_ros.planners.partition import robot_share
@@ -82,6 +82,10 @@ class PlannerParams(MapParams):
         'largest cell side)', lo=0.0, hi=1e3)
     stop_speed_mps: float = param(0.05, 'm/s, slower than this counts as stopped (settled)',
                                   lo=0.0, hi=MAX_SPEED_MPS)
+    stop_turn_rate_rps: float = param(
+        0.05, 'rad/s, stopped and turning slower than this: standing still, no progress on '
+        'the plan (a turn in place in rest-to-rest steps is progress)',
+        lo=0.0, hi=MAX_TURN_RATE_RADPS)
     use_shared_coverage: bool = param(True, 'merge /coverage/map into the grid model')
     odom_frame: str = param('odom', 'frame the odometry must be in (coincides with map)')
     map_frame: str = param('map', 'frame of the waypoints and of /coverage/map')
@@ -161,9 +165,10 @@ class PlannerNode:
                                      self.map.origin, p.entry_margin_m)
         if not inside and self.planner.cell is not None:
             cell = self.planner.cell  # near a border: still in its cell (core.visits.entries)
-        self.planner.observe_cell(cell, settled)
-        self.position = np.array([state.x, state.y])
         self.stopped = speed < p.stop_speed_mps
+        moving = not self.stopped or abs(state.omega) >= p.stop_turn_rate_rps
+        self.planner.observe_cell(cell, settled, moving)
+        self.position = np.array([state.x, state.y])
         self.publish_plan(now)
 
     def on_swarm_poses(self, msg: Any) -> None:

@@ -71,7 +71,7 @@ class PlanInForce:
     progress: int = 0  # index into cells of the robot's latest cell
     stamp_s: float = -np.inf  # when it was published or last confirmed by a periodic re-plan
     progress_at_stamp: int = 0  # progress at stamp_s
-    moved_since_stamp: bool = False  # the robot was seen moving (not settled) since stamp_s
+    moved_since_stamp: bool = False  # the robot was seen driving or turning since stamp_s
     progress_cell: Optional[tuple] = None  # the cell (x, y) `progress` was found for
 
     @property
@@ -167,19 +167,21 @@ class RobotPlanner:
         """Tell whether the robot has no move left on a plan (none yet, or at its end)."""
         return self.plan.progress >= len(self.plan.cells) - 1
 
-    def observe_cell(self, cell: np.ndarray, settled: bool = True) -> None:
+    def observe_cell(self, cell: np.ndarray, settled: bool = True,
+                     moving: Optional[bool] = None) -> None:
         """
         Record the robot's cell from odometry; cells off the free map are ignored.
 
         `settled` (see `locate`) says the robot is at its cell's centre or stopped: only then
         may a plan that restarts motion from the cell centre replace one still being executed.
+        `moving` (default: not settled) says it drives or turns: progress on the plan in force.
         """
         cell = np.asarray(cell, dtype=np.int64).reshape(2)
         if self.model.is_free(cell):
             self.model.mark(cell)
             self.cell = cell
         self.settled = bool(settled)
-        if not self.settled:
+        if (not self.settled) if moving is None else moving:
             self.plan.moved_since_stamp = True
 
     def take_over(self, pointer: int) -> None:

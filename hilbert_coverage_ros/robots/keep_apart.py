@@ -53,16 +53,21 @@ def reserved_cells(plan_cells: np.ndarray, cell: np.ndarray, moves: int) -> np.n
     """
     Return the cells a robot has reserved: its `cell` and the next `moves` cells of its plan.
 
-    The robot's place on the plan is the last occurrence of its cell (plans may revisit cells);
-    a robot off its plan, or at its end, reserves only its cell. (K, 2) int (x, y).
+    A plan that revisits the robot's cell (out and back into a dead end) leaves its place on
+    the plan ambiguous: the next moves after every occurrence are reserved, so a robot about to
+    walk out and back is not taken for one at its plan's end. A robot off its plan, or at its
+    end, reserves only its cell. (K, 2) int (x, y), the robot's cell first, no cell twice.
     """
     cells = np.asarray(plan_cells, dtype=np.int64).reshape(-1, 2)
     here = np.asarray(cell, dtype=np.int64).reshape(1, 2)
-    hits = np.flatnonzero(np.all(cells == here, axis=1))
-    if not len(hits):
-        return here
-    start = int(hits[-1])
-    return cells[start:start + 1 + int(moves)]
+    hits = np.flatnonzero(np.all(cells == here, axis=1)).tolist()
+    out, seen = [here[0].tolist()], {tuple(here[0].tolist())}
+    for hit in hits:
+        for move in cells[hit + 1:hit + 1 + int(moves)].tolist():
+            if tuple(move) not in seen:
+                seen.add(tuple(move))
+                out.append(move)
+    return np.array(out, dtype=np.int64).reshape(-1, 2)
 
 
 @dataclass(frozen=True)
