@@ -107,8 +107,10 @@ def test_a_robot_walking_steps_slower_than_the_period_is_not_sent_its_plan_again
         planner.observe_cell(np.array([0, 0]), settled=True)
         assert planner.update(now) is None
     assert planner.plans_published == 1
+    planner.observe_cell(np.array([0, 0]), settled=True, moving=True)  # turning in place
+    assert planner.update(4.0) is None
     planner.observe_cell(np.array([0, 0]), settled=True)  # then it stands still a whole period
-    again = planner.update(4.0)
+    again = planner.update(5.0)
     assert again is not None and again.reason == 'no_progress'
 
 
