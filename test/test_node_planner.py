@@ -146,6 +146,19 @@ def test_replans_at_the_end_of_the_plan_once_settled(monkeypatch):
     assert len(graph.plans) == 2 and graph.plan_cells() == [[2, 0], [3, 0], [3, 1]]
 
 
+def test_a_plan_made_off_the_cell_centre_starts_where_the_robot_stands_then_the_centre(
+        monkeypatch):
+    # A rest between two steps 0.6 m short of the last cell's centre: the next plan must not
+    # cut diagonally from there to the next cell (legs on centre lines only).
+    graph = Graph(monkeypatch, horizon_cells=2)
+    graph.at_cell(0, 0)
+    graph.at(4.5, 1.0, speed=0.8)
+    graph.at(4.4, 1.0)  # in the last cell (2, 0), stopped short of its centre
+    points, _, _ = conversions.points_from_path(graph.plans[-1])
+    assert len(graph.plans) == 2
+    assert points[:3].tolist() == [[4.4, 1.0], [5.0, 1.0], [7.0, 1.0]]
+
+
 def test_shared_coverage_steers_the_plan_and_the_bfs_detour_is_logged(monkeypatch):
     graph = Graph(monkeypatch, stall_steps=1, horizon_cells=8)
     visited = np.ones((3, 4), dtype=bool)

@@ -287,9 +287,10 @@ class PlannerNode:
                         f'{self.planner.bfs_detours} so far)')
         points = grid.waypoints(self.map, update.cells)
         if self.stopped and np.hypot(*(points[0] - self.position)) > self.params.settle_radius_m:
-            # Held off its cell centre (the bridge keeps robots apart): start where it stands,
-            # or the bridge would refuse a trajectory that begins away from the robot.
-            points[0] = self.position
+            # Stopped off its cell centre (between rest-to-rest steps, or held by the bridge):
+            # start where it stands, or the bridge would refuse a trajectory that begins away
+            # from the robot, then on to the centre, so every leg stays on a centre line.
+            points = np.vstack([self.position[None, :], points])
         self.waypoints_pub.publish(conversions.path_from_points(
             points, frame_id=self.params.map_frame, stamp_ns=now))
         logger.debug(f'plan {self.planner.plans_published} ({update.reason}): '
