@@ -16,7 +16,7 @@
 
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, STAY
 from hilbert_coverage_ros.planners.rollout import (
-    CoverageModel, roll_out, route_to_nearest_unvisited)
+    CoverageModel, roll_out, RollOutState, route_to_nearest_unvisited)
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
@@ -137,6 +137,35 @@ def test_completion_guarantee_covers_every_reachable_cell_even_with_a_useless_po
     reachable = np.isfinite(grid_distances(free, (sx, sy)))
     assert np.array_equal(covered, reachable & free)
     assert (plan.bfs_detours > 0) == (int((reachable & free).sum()) > 1)
+
+
+class StallingOrder:
+    """A source that follows an order but never moves (a policy stuck on visited cells)."""
+
+    def __init__(self, order_cells, pointer):
+        self.order_cells = np.asarray(order_cells, dtype=np.int64)
+        self.pointer = pointer
+
+    def __call__(self, visited, cell):
+        return STAY
+
+
+def test_a_detour_of_a_source_that_follows_an_order_goes_to_its_curve_target():
+    # A corridor 1 x 7; the robot at x = 3, both ends unvisited. Its own part of the order runs
+    # east (pointer at x = 4 onwards): the detour goes east to x = 6, not west to the nearer x = 0.
+    free = np.ones((1, 7), dtype=bool)
+    model = CoverageModel.empty(free)
+    for x in (1, 2, 3, 4, 5):
+        model.mark(np.array([x, 0]))
+    order = [[x, 0] for x in (3, 4, 5, 6, 0, 1, 2)]
+    source = StallingOrder(order, pointer=None)
+    plan = roll_out(model, np.array([3, 0]), source, horizon=3, stall_steps=1,
+                    resume=RollOutState(pointer=1))
+    assert plan.cells.tolist() == [[3, 0], [4, 0], [5, 0], [6, 0]] and plan.bfs_detours == 1
+    assert source.pointer == 3 and plan.states[-1].pointer == 3
+    # Without an order (or before its pointer starts) the nearest unvisited cell, as before.
+    plan = roll_out(model, np.array([3, 0]), always(STAY), horizon=3, stall_steps=1)
+    assert plan.cells.tolist() == [[3, 0], [2, 0], [1, 0], [0, 0]]
 
 
 def test_roll_out_respects_the_horizon_and_rejects_bad_input():

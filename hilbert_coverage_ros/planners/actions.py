@@ -47,6 +47,11 @@ class PolicyActions:
         self.pointer: Optional[int] = None
         self.other_agents: Optional[np.ndarray] = None
 
+    @property
+    def order_cells(self) -> np.ndarray:
+        """Return the order the curve-guided feature follows (the indexer's cells)."""
+        return self.indexer.cells
+
     def observation(self, visited: np.ndarray, cell: np.ndarray) -> np.ndarray:
         """Return the policy's flat float32 observation of the robot at `cell`."""
         x, y = int(cell[0]), int(cell[1])

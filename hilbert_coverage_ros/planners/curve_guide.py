@@ -197,16 +197,14 @@ class CurveGuide:
         return act.reshape(core.num_envs, core.num_agents)
 
 
-def curve_guided_action(free_mask: np.ndarray, visited: np.ndarray, order_cells: np.ndarray,
-                        cell, pointer: int, borders: Optional[grid.Borders] = None) -> tuple:
+def curve_target(free_mask: np.ndarray, visited: np.ndarray, order_cells: np.ndarray, cell,
+                 pointer: int, borders: Optional[grid.Borders] = None) -> Optional[int]:
     """
-    One agent's curve-guided action on plain masks: returns (action, new pointer).
+    Return the rank in `order_cells` of one agent's curve target, None when none is left.
 
-    `order_cells` is the (F, 2) order (e.g. `HilbertIndexer.cells`), `pointer` the agent's
-    position in it. The target is the first cell at or after `pointer` (cyclically) that is
-    unvisited and reachable; the action is the first move of a BFS shortest path to it across
-    the open `borders` (`GridMap.borders`; default every border between free cells), stay with
-    the pointer unchanged when no such cell is left. Same rule as `CurveGuide`.
+    The target is the first cell at or after `pointer` (cyclically) that is unvisited and
+    reachable from `cell` across the open `borders` (the agent's own cell counts as visited:
+    it stands there). Same rule as `CurveGuide`.
     """
     free = np.asarray(free_mask, dtype=bool)
     seen = np.asarray(visited, dtype=bool)
@@ -214,11 +212,26 @@ def curve_guided_action(free_mask: np.ndarray, visited: np.ndarray, order_cells:
     x, y = (int(v) for v in np.asarray(cell).reshape(2))
     dist = grid.bfs_distances(free, (x, y), borders)
     ranks = (int(pointer) + np.arange(len(cells))) % len(cells)
-    # The agent's own cell counts as visited: it stands there.
     ok = ~seen[cells[ranks, 1], cells[ranks, 0]] & (dist[cells[ranks, 1], cells[ranks, 0]] > 0)
-    if not ok.any():
+    return int(ranks[ok.argmax()]) if ok.any() else None
+
+
+def curve_guided_action(free_mask: np.ndarray, visited: np.ndarray, order_cells: np.ndarray,
+                        cell, pointer: int, borders: Optional[grid.Borders] = None) -> tuple:
+    """
+    One agent's curve-guided action on plain masks: returns (action, new pointer).
+
+    `order_cells` is the (F, 2) order (e.g. `HilbertIndexer.cells`), `pointer` the agent's
+    position in it. The action is the first move of a BFS shortest path to the curve target
+    (`curve_target`) across the open `borders` (`GridMap.borders`; default every border between
+    free cells), and the new pointer the target's rank; stay with the pointer unchanged when no
+    target is left. Same rule as `CurveGuide`.
+    """
+    target = curve_target(free_mask, visited, order_cells, cell, pointer, borders)
+    if target is None:
         return STAY, int(pointer)
-    p = int(ranks[ok.argmax()])
-    path = grid.bfs_path(free, (x, y), cells[p], borders)
+    cells = np.asarray(order_cells, dtype=np.int64)
+    path = grid.bfs_path(np.asarray(free_mask, dtype=bool), tuple(np.asarray(cell).reshape(2)),
+                         cells[target], borders)
     step = path[1] - path[0]
-    return int(np.flatnonzero((ACTION_DELTAS == step).all(axis=1))[0]), p
+    return int(np.flatnonzero((ACTION_DELTAS == step).all(axis=1))[0]), target

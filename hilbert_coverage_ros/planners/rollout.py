@@ -25,6 +25,7 @@ from typing import Optional
 from hilbert_coverage_ros.core import grid
 from hilbert_coverage_ros.core.grid import ACTION_DELTAS, STAY
 from hilbert_coverage_ros.planners.base import ActionSource
+from hilbert_coverage_ros.planners.curve_guide import curve_target
 import numpy as np
 
 
@@ -112,6 +113,28 @@ def route_to_nearest_unvisited(free_mask: np.ndarray, visited: np.ndarray, start
     return grid.bfs_path(free_mask, start, (int(goal_x), int(goal_y)), borders)[1:]
 
 
+def detour_route(model: CoverageModel, cell: np.ndarray, source: ActionSource) -> np.ndarray:
+    """
+    Return the completion guarantee's route from `cell` (the cells after it; (0, 2): none).
+
+    A source that follows an order (`order_cells` and a started `pointer`: the order sweeps,
+    a policy with the curve input) is taken to its curve target (`curve_target`: the first
+    unvisited reachable cell at or after its pointer, which moves there), so the robot stays on
+    its own part of the order; any other source, or one with no target left, to the nearest
+    unvisited cell (`route_to_nearest_unvisited`).
+    """
+    order = getattr(source, 'order_cells', None)
+    pointer = getattr(source, 'pointer', None)
+    if order is not None and pointer is not None:
+        target = curve_target(model.free_mask, model.visited, order, cell, pointer,
+                              model.borders)
+        if target is not None:
+            source.pointer = target
+            goal = np.asarray(order[target], dtype=np.int64)
+            return grid.bfs_path(model.free_mask, cell, goal, model.borders)[1:]
+    return route_to_nearest_unvisited(model.free_mask, model.visited, cell, model.borders)
+
+
 @dataclass(frozen=True)
 class RollOutState:
     """
@@ -148,8 +171,9 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
 
     An action into an obstacle, off the map or across a closed border (the model's `borders`)
     leaves the robot in place, as in the environment.
-    When `stall_steps` consecutive policy steps find no new cell, the plan takes the BFS route to
-    the nearest unvisited cell and hands back to the policy (counted in `Plan.bfs_detours`). The
+    When `stall_steps` consecutive policy steps find no new cell, the plan takes the BFS route of
+    `detour_route` (to the source's curve target, else the nearest unvisited cell) and hands back
+    to the policy (counted in `Plan.bfs_detours`). The
     roll-out ends early when every reachable free cell is visited. `resume` continues the state
     of an earlier roll-out (a source's pointer is set from it, None restarting it). `blocked`
     (bool [row, col]) cells count as obstacles for this roll-out (other robots' cells and
@@ -176,8 +200,7 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
     detours = 0
     while len(cells) - 1 < horizon and model.unvisited:
         if stalled >= stall_steps:
-            route = route_to_nearest_unvisited(model.free_mask, model.visited, cell,
-                                               model.borders)
+            route = detour_route(model, cell, choose_action)
             if not len(route):
                 break
             detours += 1
@@ -186,7 +209,8 @@ def roll_out(model: CoverageModel, start_cell: np.ndarray, choose_action: Action
                 cells.append(step.copy())
                 # Mid-route a resumed roll-out carries the detour on; its end hands back.
                 done = k == len(route) - 1
-                states.append(RollOutState(states[-1].pointer, 0 if done else stall_steps))
+                states.append(RollOutState(getattr(choose_action, 'pointer', None),
+                                           0 if done else stall_steps))
             cell = cells[-1]
             stalled = states[-1].stalled
             continue
