@@ -282,9 +282,9 @@ class PlannerNode:
                 logger.info('every free cell is visited: no more plans')
             return
         if update.bfs_detours:
-            logger.info(f'completion guarantee: the policy found no new cell, BFS route to the '
-                        f'nearest unvisited cell ({update.bfs_detours} in this plan, '
-                        f'{self.planner.bfs_detours} so far)')
+            logger.info(f'completion guarantee: the policy found no new cell, BFS route to its '
+                        f'curve target or the nearest unvisited cell ({update.bfs_detours} in '
+                        f'this plan, {self.planner.bfs_detours} so far)')
         points = grid.waypoints(self.map, update.cells)
         if self.stopped and np.hypot(*(points[0] - self.position)) > self.params.settle_radius_m:
             # Stopped off its cell centre (between rest-to-rest steps, or held by the bridge):
