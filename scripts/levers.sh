@@ -16,6 +16,7 @@ variant=${1:?usage: scripts/levers.sh VARIANT SEED...}
 shift
 case "$variant" in
   hppo) flags=(--algo hppo) ;;  # the issue-4 protocol, to check that it reproduces
+  ppo) flags=(--algo ppo) ;;  # H-PPO's baseline, retrained with the same code
   hppo_rh) flags=(--algo hppo --curve-bonus "$R_H") ;;  # r_h beside Phi
   hppo_rh_nophi) flags=(--algo hppo --curve-bonus "$R_H" --no-shaping) ;;  # r_h instead of Phi
   hppo_bits) flags=(--algo hppo --hilbert-feature bits) ;;  # 12 index bits instead of the scalar
