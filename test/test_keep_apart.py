@@ -111,6 +111,23 @@ def test_yield_route_leaves_for_the_nearest_unblocked_cell():
     assert keep_apart.yield_route(free, blocked, (2, 0)).shape == (0, 2)
 
 
+def test_a_robot_boxed_in_by_moves_ahead_walks_on_ahead_to_get_out_of_the_way():
+    # A corridor: robot 0 at (0, 0) plans east through robot 1 at (1, 0), reserving (1, 0) to
+    # (3, 0). Robot 1 has no free cell beside it; it walks on ahead, never through robot 0.
+    free = np.ones((1, 6), dtype=bool)
+    r0 = Neighbour(0, np.array([0, 0]), cells((0, 0), (1, 0), (2, 0), (3, 0)))
+    c1 = plan_constraints(free.shape, 1, (1, 0), [r0], waited_s=0.0, deadlock_timeout_s=10.0,
+                          idle=True)
+    assert c1.must_yield and c1.passable.tolist() == [[False, False, True, True, False, False]]
+    assert keep_apart.yield_route(free, c1.blocked, (1, 0)).shape == (0, 2)
+    assert keep_apart.yield_route(free, c1.blocked, (1, 0), passable=c1.passable).tolist() == [
+        [2, 0], [3, 0], [4, 0]]
+    walled = free.copy()
+    walled[0, 4:] = False  # nothing beyond the moves ahead: no route
+    assert keep_apart.yield_route(walled, c1.blocked, (1, 0), passable=c1.passable).shape == (
+        0, 2)
+
+
 def corridor_step(planners, robots, now):
     """Plan and move two robots one cell per step; a move into the other's cell waits."""
     for i, planner in enumerate(planners):
@@ -155,6 +172,24 @@ def test_two_robots_wanting_each_others_cells_in_a_corridor_pass_by_the_pocket()
         if all(p.complete for p in planners):
             break
     assert all(p.complete for p in planners), robots
+
+
+def test_a_robot_planned_through_in_a_corridor_yields_ahead_of_the_other():
+    # Office seed 10 (wall-blind order, 2026-12-22): impatient robot 0 planned through idle
+    # robot 1, whose only ways out were robot 0's cell and robot 0's moves ahead. Robot 1 found
+    # no yield route and stayed; robot 0's bridge held it for good (0.913 coverage at 1500 s).
+    free = np.ones((1, 7), dtype=bool)
+    planner = RobotPlanner(free, FrontierActions(free), horizon=8, stall_steps=1,
+                           replan_period_s=1.0)
+    visited = free.copy()
+    visited[0, 3] = False  # left to cover, but on robot 0's moves ahead
+    planner.observe_coverage(visited)
+    planner.observe_cell(np.array([1, 0]))
+    r0 = Neighbour(0, np.array([0, 0]), cells((0, 0), (1, 0), (2, 0), (3, 0)))
+    c = plan_constraints(free.shape, 1, (1, 0), [r0], waited_s=0.0, deadlock_timeout_s=10.0,
+                         idle=planner.idle)
+    update = planner.update(0.0, c)  # its first plan: a yield route, never into robot 0's cell
+    assert update is not None and update.cells.tolist() == [[1, 0], [2, 0], [3, 0], [4, 0]]
 
 
 def test_the_bridge_conflict_is_closing_in_not_being_near():

@@ -247,7 +247,8 @@ class RobotPlanner:
         plan = roll_out(self.model, self.cell, self.choose_action, horizon=self.horizon,
                         stall_steps=self.stall_steps, resume=resume, blocked=blocked)
         if plan.moves == 0 and keep_apart is not None and keep_apart.must_yield:
-            route = yield_route(self.model.free_mask, blocked, self.cell, self.model.borders)
+            route = yield_route(self.model.free_mask, blocked, self.cell, self.model.borders,
+                                keep_apart.passable)
             plan = Plan(cells=np.vstack([self.cell[None, :], route]),
                         states=(resume,) * (len(route) + 1))
         if plan.moves == 0:

@@ -91,6 +91,9 @@ class Constraints:
     blocked: np.ndarray  # bool [row, col]: cells it must not plan into (never its own)
     must_yield: bool  # its cell is reserved by a robot it gives way to
     others: np.ndarray  # (K, 2) int (x, y) cells of the other robots (the policy's agents)
+    # bool [row, col]: blocked cells that are only other robots' moves ahead (not near where
+    # a robot stands): a robot that yields may walk through them to get out of the way.
+    passable: Optional[np.ndarray] = None
 
 
 def clearance_offsets(clearance_m: float, resolution: float) -> np.ndarray:
@@ -131,11 +134,13 @@ def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: lis
     `offsets` (clearance_offsets) widen every blocking cell to the cells too near it.
     """
     blocked = np.zeros(shape, dtype=bool)
+    occupied = np.zeros(shape, dtype=bool)
     here = np.asarray(cell, dtype=np.int64).reshape(2)
     impatient = waited_s >= deadlock_timeout_s
     must_yield = False
     for other in neighbours:
         higher = other.index < index
+        _mark(occupied, other.cell, offsets)
         if not impatient or (higher and not other.idle):
             _mark(blocked, other.reserved, offsets)
             _mark(blocked, other.cell, offsets)
@@ -149,23 +154,38 @@ def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: lis
         blocked[here[1], here[0]] = False
     others = np.array([np.asarray(o.cell, dtype=np.int64).reshape(2) for o in neighbours],
                       dtype=np.int64).reshape(-1, 2)
-    return Constraints(blocked=blocked, must_yield=must_yield, others=others)
+    return Constraints(blocked=blocked, must_yield=must_yield, others=others,
+                       passable=blocked & ~occupied)
 
 
 def yield_route(free_mask: np.ndarray, blocked: np.ndarray, cell: np.ndarray,
-                borders: Optional[grid.Borders] = None) -> np.ndarray:
+                borders: Optional[grid.Borders] = None,
+                passable: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Return the shortest route from `cell` to the nearest free cell that nobody blocks.
 
     The cells after `cell`, (K, 2) int (x, y); (0, 2) when there is none. Routes pass only
     unblocked free cells across open `borders` (`GridMap.borders`; default: every border
-    between free cells); ties go to the first cell in row-major order (deterministic).
+    between free cells); ties go to the first cell in row-major order (deterministic). When
+    there is no such route, one may pass through `passable` blocked cells (Constraints.passable:
+    a robot boxed in by another's moves ahead, in a corridor, walks on ahead of it).
     """
-    open_mask = np.asarray(free_mask, dtype=bool) & ~np.asarray(blocked, dtype=bool)
+    free = np.asarray(free_mask, dtype=bool)
+    goals = free & ~np.asarray(blocked, dtype=bool)
     here = np.asarray(cell, dtype=np.int64).reshape(2)
+    route = _route_to_nearest(goals, goals, here, borders)
+    if not len(route) and passable is not None:
+        route = _route_to_nearest(goals | (free & np.asarray(passable, dtype=bool)), goals,
+                                  here, borders)
+    return route
+
+
+def _route_to_nearest(open_mask: np.ndarray, goals: np.ndarray, here: np.ndarray,
+                      borders: Optional[grid.Borders]) -> np.ndarray:
+    open_mask = open_mask.copy()
     open_mask[here[1], here[0]] = True
     distances = grid.bfs_distances(open_mask, here, borders)
-    candidates = distances > 0
+    candidates = (distances > 0) & goals
     if not candidates.any():
         return np.zeros((0, 2), dtype=np.int64)
     nearest = np.where(candidates, distances, np.iinfo(np.int64).max)
