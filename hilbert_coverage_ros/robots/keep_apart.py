@@ -19,7 +19,8 @@ Pure logic (no ROS). Robots are ranked by index: a lower index has priority. A p
 plans into a cell another robot occupies or has reserved (the next moves of its latest plan);
 when it has waited `deadlock_timeout_s` for a plan, it stops respecting robots of lower priority
 (and the cells of idle robots), and those robots yield: a robot whose cell lies on the reserved
-moves of a robot of higher priority (of any robot, when it is idle itself) moves out of the way.
+moves of a robot of higher priority (of any robot, when it is idle itself) moves out of the way,
+on ahead along those moves when no other way is open (a corridor).
 """
 
 from dataclasses import dataclass
