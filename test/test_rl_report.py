@@ -102,3 +102,37 @@ def test_seeds_summary_and_comparison(tmp_path, capsys):
     assert 'dqn' in capsys.readouterr().err
     assert main(['seeds', '--json', str(path), '--group', 'ppo=ppo', '--compare',
                  'hppo:ppo']) == 2
+
+
+def evaluation(method, maps, failures, coverage, time, agents=(4, 8)):
+    return [{'method': method, 'agents': n, 'grid': 64, 'maps': maps, 'failures': failures,
+             'coverage_ratio': coverage, 'redundancy': 1.5, 'coverage_time': time * 8 / n,
+             'completed': float(coverage == 1.0)} for n in agents]
+
+
+def test_the_goal_needs_the_coverage_and_the_sweeps_time_in_the_same_cell(tmp_path, capsys):
+    sweep = tmp_path / 'sweep.json'
+    sweep.write_text(json.dumps({'results': evaluation('hilbert_sweep', 'rooms', 1, 0.985, 800)
+                                 + evaluation('hilbert_sweep', 'iid', 0, 1.0, 500)}))
+    seeds = []
+    for seed, (coverage, time) in enumerate(((0.995, 790), (1.0, 810))):
+        path = tmp_path / f's{seed}.json'  # two trainings of one policy name
+        path.write_text(json.dumps({'results': evaluation('p', 'rooms', 1, coverage, time)
+                                    + evaluation('p', 'iid', 0, 1.0, 499)}))
+        seeds.append(f's{seed}={path}')
+    out = tmp_path / 'goal.json'
+    assert main(['goal', '--json', str(sweep), *seeds, '--out-json', str(out)]) == 0
+    report = json.loads(out.read_text())
+    s0, s1 = report['summary']
+    # s0: faster than the sweep where it covers >= 0.99 (rooms, the sweep 0.985): all 4 cells.
+    assert (s0['method'], s0['goal_cells'], s0['cells']) == ('s0', 4, 4)
+    # s1 covers everything but is slower than the sweep on rooms: the goal only on iid.
+    assert s1['goal_cells'] == 2 and s1['min_coverage'] == 1.0
+    assert np.isclose(s1['mean_time_ratio'], (810 / 800 * 2 + 499 / 500 * 2) / 4)
+    assert '| s1 | rooms | 1 | 4 | 1.000 |' in capsys.readouterr().out
+    # Without the reference in a cell, or with one policy twice unlabelled: one line, exit 2.
+    assert main(['goal', '--json', str(tmp_path / 's0.json')]) == 2
+    assert 'no hilbert_sweep result in the cell' in capsys.readouterr().err
+    assert main(['goal', '--json', str(sweep), str(tmp_path / 's0.json'),
+                 str(tmp_path / 's1.json')]) == 2
+    assert 'label the files apart' in capsys.readouterr().err

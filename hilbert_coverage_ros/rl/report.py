@@ -24,6 +24,9 @@ Reports from training logs and ``rl.evaluate`` JSON: T_conv over seeds, paper ta
   one number per training seed (its mean over episodes), then per team size the mean over seeds
   with a 95 % t-interval, and for each ``H:BASE`` pair the differences with Welch's t-test
   (``--plot F``: the same as a figure).
+* ``... goal --json [LABEL=]EVAL.json [...] [--reference hilbert_sweep] [--markdown F]
+  [--out-json F]``: issue 15's goal per (maps, failures, agents) cell against the reference
+  (``rl.goal``); LABEL names the file's policy (several trainings of one policy name).
 * ``... plots --json EVAL.json [...] --out-dir docs/img [--run label=GLOB ...]
   [--ablation METHOD ...]``: reward / coverage / redundancy vs agent count, the 8-agent ablation
   bars, and learning curves (evaluation coverage vs steps, mean over seeds).
@@ -42,6 +45,7 @@ import warnings
 
 from hilbert_coverage_ros.cli import OneLineErrorParser
 from hilbert_coverage_ros.core import metrics
+from hilbert_coverage_ros.rl import goal
 import numpy as np
 from scipy import stats
 
@@ -135,10 +139,36 @@ def load_results(paths: list) -> list:
         if 'results' not in document:
             raise ValueError(f'{p}: no "results" list (not an rl.evaluate --json file)')
         results.extend(document['results'])
+    check_one_protocol(results)
+    return results
+
+
+def load_labelled(specs: list, reference: str) -> list:
+    """
+    Load ``[LABEL=]PATH`` evaluation files; LABEL renames every method but `reference` in PATH.
+
+    A file with several such methods gets ``LABEL:method`` names.
+    """
+    results = []
+    for spec in specs:
+        label, sep, path = str(spec).partition('=')
+        if not sep:
+            label, path = '', label
+        rows = [dict(r) for r in load_results([Path(path)])]
+        others = {r['method'] for r in rows if r['method'] != reference}
+        for r in rows:
+            if label and r['method'] != reference:
+                r['method'] = label if len(others) == 1 else f'{label}:{r["method"]}'
+        results.extend(rows)
+    check_one_protocol(results)
+    return results
+
+
+def check_one_protocol(results: list) -> None:
+    """Raise ValueError when results mix evaluation protocols (load_results)."""
     protocols = sorted({str(r.get('protocol', 'ours')) for r in results})
     if len(protocols) > 1:
         raise ValueError(f'the files mix evaluation protocols {protocols}: report each apart')
-    return results
 
 
 def lookup(results: list, method: str, agents: int, grid: int) -> Optional[dict]:
@@ -314,6 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
     sd.add_argument('--out-json', type=Path)
     sd.add_argument('--plot', type=Path, help='PNG: both metrics vs agents per group')
     sd.add_argument('--title', default='64x64, greedy policies, held-out maps')
+    gl = sub.add_parser('goal', help="issue 15's goal per cell against the sweep")
+    gl.add_argument('--json', nargs='+', required=True, help='[LABEL=]rl.evaluate JSON')
+    gl.add_argument('--reference', default=goal.REFERENCE)
+    gl.add_argument('--markdown', type=Path)
+    gl.add_argument('--out-json', type=Path)
     pl = sub.add_parser('plots', help='PNG figures')
     pl.add_argument('--json', nargs='+', type=Path, required=True)
     pl.add_argument('--methods', nargs='+', default=['dqn', 'hdqn', 'ppo', 'hppo'])
@@ -356,6 +391,17 @@ def main(argv: Optional[list] = None) -> int:
                 args.out_json.write_text(json.dumps(
                     {'seeds': rows, 'comparisons': comparisons}, indent=2) + '\n',
                     encoding='utf-8')
+            print(text, end='')
+        elif args.command == 'goal':
+            rows = goal.goal_rows(load_labelled(args.json, args.reference), args.reference)
+            summary = goal.goal_summary(rows)
+            text = goal.goal_markdown(rows, summary, args.reference)
+            if args.markdown:
+                args.markdown.write_text(text, encoding='utf-8')
+            if args.out_json:
+                args.out_json.write_text(json.dumps(
+                    {'reference': args.reference, 'goal_coverage': goal.GOAL_COVERAGE,
+                     'cells': rows, 'summary': summary}, indent=2) + '\n', encoding='utf-8')
             print(text, end='')
         else:
             results = load_results(args.json)
