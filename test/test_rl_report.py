@@ -121,7 +121,8 @@ def test_the_goal_needs_the_coverage_and_the_sweeps_time_in_the_same_cell(tmp_pa
                                     + evaluation('p', 'iid', 0, 1.0, 499)}))
         seeds.append(f's{seed}={path}')
     out = tmp_path / 'goal.json'
-    assert main(['goal', '--json', str(sweep), *seeds, '--out-json', str(out)]) == 0
+    # The sweep twice (it is deterministic): one reference.
+    assert main(['goal', '--json', str(sweep), str(sweep), *seeds, '--out-json', str(out)]) == 0
     report = json.loads(out.read_text())
     s0, s1 = report['summary']
     # s0: faster than the sweep where it covers >= 0.99 (rooms, the sweep 0.985): all 4 cells.

@@ -39,11 +39,15 @@ def goal_rows(results: list, reference: str = REFERENCE) -> list:
     """
     Return one row per (method, cell) other than the reference's, with the goal check.
 
-    ValueError when a cell has no result of the reference method, or two of one method.
+    ValueError when a cell has no result of the reference method, or two of one method (two
+    equal ones of the reference, a deterministic baseline evaluated in several files, are one).
     """
     by_cell: dict = {}
     for r in results:
         slot = by_cell.setdefault(cell_key(r), {})
+        if r['method'] == reference and reference in slot and all(
+                slot[reference][k] == r[k] for k in ('coverage_ratio', 'coverage_time')):
+            continue
         if r['method'] in slot:
             raise ValueError(f'two results of {r["method"]} in the cell {cell_key(r)}: '
                              'label the files apart (LABEL=PATH)')
