@@ -128,6 +128,20 @@ def test_a_robot_boxed_in_by_moves_ahead_walks_on_ahead_to_get_out_of_the_way():
         0, 2)
 
 
+def test_a_boxed_in_robot_never_walks_back_towards_the_robot_it_yields_to():
+    # A corridor (row 1) with a pocket at (1, 0), behind robot 0's next move: the nearest free
+    # cell, but on the way back to robot 0. Only the moves beyond the yielding robot are open.
+    free = np.zeros((2, 7), dtype=bool)
+    free[1, :] = True
+    free[0, 1] = True
+    r0 = Neighbour(0, np.array([0, 1]), cells((0, 1), (1, 1), (2, 1), (3, 1)))
+    c = plan_constraints(free.shape, 1, (2, 1), [r0], waited_s=0.0, deadlock_timeout_s=10.0,
+                         idle=True)
+    assert np.argwhere(c.passable)[:, ::-1].tolist() == [[3, 1]]
+    assert keep_apart.yield_route(free, c.blocked, (2, 1), passable=c.passable).tolist() == [
+        [3, 1], [4, 1]]
+
+
 def corridor_step(planners, robots, now):
     """Plan and move two robots one cell per step; a move into the other's cell waits."""
     for i, planner in enumerate(planners):
@@ -190,6 +204,13 @@ def test_a_robot_planned_through_in_a_corridor_yields_ahead_of_the_other():
                          idle=planner.idle)
     update = planner.update(0.0, c)  # its first plan: a yield route, never into robot 0's cell
     assert update is not None and update.cells.tolist() == [[1, 0], [2, 0], [3, 0], [4, 0]]
+    # It runs through robot 0's moves ahead on purpose: they do not make it resend the route,
+    # neither at once nor as the robot walks it.
+    assert planner.update(0.02, c) is None
+    planner.observe_cell(np.array([2, 0]))
+    c = plan_constraints(free.shape, 1, (2, 0), [r0], waited_s=0.0, deadlock_timeout_s=10.0,
+                         idle=planner.idle)
+    assert planner.update(0.3, c) is None and planner.plans_published == 1
 
 
 def test_the_bridge_conflict_is_closing_in_not_being_near():

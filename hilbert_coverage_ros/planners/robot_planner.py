@@ -73,6 +73,9 @@ class PlanInForce:
     progress_at_stamp: int = 0  # progress at stamp_s
     moved_since_stamp: bool = False  # the robot was seen driving or turning since stamp_s
     progress_cell: Optional[tuple] = None  # the cell (x, y) `progress` was found for
+    # A yield route on ahead through other robots' moves (keep_apart.Constraints.passable):
+    # only cells blocked and not passable ahead replace it.
+    yielding: bool = False
 
     @property
     def remaining(self) -> np.ndarray:
@@ -230,7 +233,10 @@ class RobotPlanner:
         if keep_apart is not None:
             blocked = keep_apart.blocked
             ahead = self.plan.remaining[1:]
-            if reason is None and len(ahead) and blocked[ahead[:, 1], ahead[:, 0]].any():
+            closed = blocked
+            if self.plan.yielding and keep_apart.passable is not None:
+                closed = blocked & ~keep_apart.passable
+            if reason is None and len(ahead) and closed[ahead[:, 1], ahead[:, 0]].any():
                 reason = 'blocked'
             if reason is None and keep_apart.must_yield and self.idle:
                 reason = 'yield'
@@ -246,11 +252,13 @@ class RobotPlanner:
         resume = self.plan.states[self.plan.progress] if self.plan.states else RollOutState()
         plan = roll_out(self.model, self.cell, self.choose_action, horizon=self.horizon,
                         stall_steps=self.stall_steps, resume=resume, blocked=blocked)
+        yielding = False
         if plan.moves == 0 and keep_apart is not None and keep_apart.must_yield:
             route = yield_route(self.model.free_mask, blocked, self.cell, self.model.borders,
                                 keep_apart.passable)
             plan = Plan(cells=np.vstack([self.cell[None, :], route]),
                         states=(resume,) * (len(route) + 1))
+            yielding = bool(blocked[route[:, 1], route[:, 0]].any())
         if plan.moves == 0:
             if keep_apart is not None and self.waiting_since is None:
                 self.waiting_since = now_s
@@ -265,7 +273,8 @@ class RobotPlanner:
                 return None
             if plans_agree(self.plan.remaining, plan.cells):
                 reason = 'no_progress'  # stopped on the plan (a watchdog stop, say): resend
-        self.plan = PlanInForce(cells=plan.cells, states=plan.states, progress=0, stamp_s=now_s)
+        self.plan = PlanInForce(cells=plan.cells, states=plan.states, progress=0, stamp_s=now_s,
+                                yielding=yielding)
         self.waiting_since = None
         self.bfs_detours += plan.bfs_detours
         self.plans_published += 1

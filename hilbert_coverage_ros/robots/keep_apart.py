@@ -92,8 +92,9 @@ class Constraints:
     blocked: np.ndarray  # bool [row, col]: cells it must not plan into (never its own)
     must_yield: bool  # its cell is reserved by a robot it gives way to
     others: np.ndarray  # (K, 2) int (x, y) cells of the other robots (the policy's agents)
-    # bool [row, col]: blocked cells that are only other robots' moves ahead (not near where
-    # a robot stands): a robot that yields may walk through them to get out of the way.
+    # bool [row, col]: blocked cells a robot that yields may walk through to get out of the
+    # way: other robots' moves ahead, not near where a robot stands nor on the way back to a
+    # robot it yields to.
     passable: Optional[np.ndarray] = None
 
 
@@ -109,6 +110,17 @@ def clearance_offsets(clearance_m: float, resolution: float) -> np.ndarray:
     dx, dy = np.meshgrid(d, d)
     near = (np.hypot(dx, dy) * resolution < clearance_m) | ((dx == 0) & (dy == 0))
     return np.column_stack([dx[near], dy[near]]).astype(np.int64)
+
+
+def _moves_before(reserved: np.ndarray, here: np.ndarray,
+                  offsets: Optional[np.ndarray]) -> np.ndarray:
+    """Return the reserved moves up to the first one `here` lies on (within `offsets`)."""
+    moves = np.asarray(reserved, dtype=np.int64).reshape(-1, 2)
+    shifts = np.zeros((1, 2), dtype=np.int64) if offsets is None else offsets
+    for k in range(1, len(moves)):
+        if bool(np.all(moves[k] + shifts == here, axis=1).any()):
+            return moves[1:k + 1]
+    return moves[1:]
 
 
 def _mark(mask: np.ndarray, cells: np.ndarray, offsets: Optional[np.ndarray] = None) -> None:
@@ -136,6 +148,7 @@ def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: lis
     """
     blocked = np.zeros(shape, dtype=bool)
     occupied = np.zeros(shape, dtype=bool)
+    toward = np.zeros(shape, dtype=bool)  # on the way back to a robot this one yields to
     here = np.asarray(cell, dtype=np.int64).reshape(2)
     impatient = waited_s >= deadlock_timeout_s
     must_yield = False
@@ -150,13 +163,14 @@ def plan_constraints(shape: tuple, index: int, cell: np.ndarray, neighbours: lis
             moves = (moves[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
         if (higher or idle) and bool(np.all(moves == here, axis=1).any()):
             must_yield = True
+            _mark(toward, _moves_before(other.reserved, here, offsets), offsets)
     height, width = shape
     if 0 <= here[0] < width and 0 <= here[1] < height:
         blocked[here[1], here[0]] = False
     others = np.array([np.asarray(o.cell, dtype=np.int64).reshape(2) for o in neighbours],
                       dtype=np.int64).reshape(-1, 2)
     return Constraints(blocked=blocked, must_yield=must_yield, others=others,
-                       passable=blocked & ~occupied)
+                       passable=blocked & ~occupied & ~toward)
 
 
 def yield_route(free_mask: np.ndarray, blocked: np.ndarray, cell: np.ndarray,
