@@ -137,3 +137,13 @@ def test_the_goal_needs_the_coverage_and_the_sweeps_time_in_the_same_cell(tmp_pa
     assert main(['goal', '--json', str(sweep), str(tmp_path / 's0.json'),
                  str(tmp_path / 's1.json')]) == 2
     assert 'label the files apart' in capsys.readouterr().err
+    # Other maps (validation seeds) are other cells: no reference for them.
+    other = tmp_path / 'other.json'
+    other.write_text(json.dumps({'results': [dict(r, map_seeds=[1100, 1101]) for r in
+                                             evaluation('p', 'iid', 0, 1.0, 499)]}))
+    assert main(['goal', '--json', str(sweep), str(other)]) == 2
+    assert 'map seeds [1100, 1101]' in capsys.readouterr().err
+    broken = tmp_path / 'broken.json'
+    broken.write_text(json.dumps({'results': [{'method': 'p', 'agents': 4, 'grid': 64}]}))
+    assert main(['goal', '--json', str(sweep), str(broken)]) == 2
+    assert 'lacks coverage_ratio, redundancy, coverage_time, completed' in capsys.readouterr().err

@@ -13,26 +13,35 @@
 # limitations under the License.
 
 """
-The shipped default's goal (issue 15), checked cell by cell on ``rl.evaluate`` JSON.
+Issue 15's goal, cell by cell on ``rl.evaluate`` JSON: coverage >= 0.99, no slower than the sweep.
 
-A cell is one (maps, failures, agents) of one method. The goal holds in a cell when the method
-covers at least GOAL_COVERAGE and its coverage time is no longer than the reference method's
-(the Hilbert-partition sweep) in the same cell. Over the cells: mean and minimum coverage, mean
-completion, mean coverage time over the reference's, and the number of cells that reach it.
+A cell is one (maps, failures, agents, grid) on one set of maps; the reference method (the
+Hilbert-partition sweep) must be evaluated in every cell.
 """
-
-from typing import Optional
 
 import numpy as np
 
 GOAL_COVERAGE = 0.99
 REFERENCE = 'hilbert_sweep'
+FIELDS = ('method', 'agents', 'grid', 'coverage_ratio', 'redundancy', 'coverage_time',
+          'completed')
 
 
 def cell_key(result: dict) -> tuple:
-    """Return (maps, failures, agents, grid) of one rl.evaluate result."""
+    """Return (maps, failures, agents, grid, map seeds, episodes) of one rl.evaluate result."""
+    missing = [name for name in FIELDS if name not in result]
+    if missing:
+        raise ValueError(f'an rl.evaluate result lacks {", ".join(missing)}')
+    seeds = result.get('map_seeds', result.get('start_seeds', ()))
     return (str(result.get('maps', 'iid')), int(result.get('failures', 0)),
-            int(result['agents']), int(result['grid']))
+            int(result['agents']), int(result['grid']), tuple(int(s) for s in seeds),
+            int(result.get('episodes', 0)))
+
+
+def describe(key: tuple) -> str:
+    """Return a cell key as text."""
+    return (f'maps={key[0]} failures={key[1]} agents={key[2]} grid={key[3]} '
+            f'map seeds {list(key[4])}')
 
 
 def goal_rows(results: list, reference: str = REFERENCE) -> list:
@@ -44,27 +53,33 @@ def goal_rows(results: list, reference: str = REFERENCE) -> list:
     """
     by_cell: dict = {}
     for r in results:
-        slot = by_cell.setdefault(cell_key(r), {})
-        if r['method'] == reference and reference in slot and all(
-                slot[reference][k] == r[k] for k in ('coverage_ratio', 'coverage_time')):
+        key = cell_key(r)
+        slot = by_cell.setdefault(key, {})
+        if r['method'] == reference and reference in slot:
+            if any(slot[reference][k] != r[k] for k in ('coverage_ratio', 'coverage_time')):
+                raise ValueError(f'two different {reference} results in the cell '
+                                 f'{describe(key)}')
             continue
         if r['method'] in slot:
-            raise ValueError(f'two results of {r["method"]} in the cell {cell_key(r)}: '
+            raise ValueError(f'two results of {r["method"]} in the cell {describe(key)}: '
                              'label the files apart (LABEL=PATH)')
         slot[r['method']] = r
     rows = []
     for key in sorted(by_cell):
         cell = by_cell[key]
         if reference not in cell:
-            raise ValueError(f'no {reference} result in the cell maps={key[0]} '
-                             f'failures={key[1]} agents={key[2]} grid={key[3]}')
+            raise ValueError(f'no {reference} result in the cell {describe(key)}')
         ref = cell[reference]
+        if not ref['coverage_time'] > 0:
+            raise ValueError(f'{reference} has coverage time {ref["coverage_time"]} in the cell '
+                             f'{describe(key)}')
         for method, r in cell.items():
             if method == reference:
                 continue
             rows.append({
                 'method': method, 'maps': key[0], 'failures': key[1], 'agents': key[2],
-                'grid': key[3], 'coverage_ratio': float(r['coverage_ratio']),
+                'grid': key[3], 'map_seeds': list(key[4]),
+                'coverage_ratio': float(r['coverage_ratio']),
                 'redundancy': float(r['redundancy']), 'coverage_time': float(r['coverage_time']),
                 'completed': float(r['completed']),
                 'reference_coverage': float(ref['coverage_ratio']),
@@ -74,14 +89,11 @@ def goal_rows(results: list, reference: str = REFERENCE) -> list:
     return rows
 
 
-def goal_summary(rows: list, methods: Optional[list] = None) -> list:
+def goal_summary(rows: list) -> list:
     """Return per method (first-seen order): cells, coverage mean / min, completion, time ratio."""
-    order = methods or list(dict.fromkeys(row['method'] for row in rows))
     out = []
-    for method in order:
+    for method in dict.fromkeys(row['method'] for row in rows):
         mine = [row for row in rows if row['method'] == method]
-        if not mine:
-            raise ValueError(f'no results of {method}')
         coverage = np.array([row['coverage_ratio'] for row in mine])
         ratio = np.array([row['coverage_time'] / row['reference_time'] for row in mine])
         out.append({'method': method, 'cells': len(mine),

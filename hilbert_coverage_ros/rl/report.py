@@ -152,8 +152,8 @@ def load_labelled(specs: list, reference: str) -> list:
     results = []
     for spec in specs:
         label, sep, path = str(spec).partition('=')
-        if not sep:
-            label, path = '', label
+        if not sep or '/' in label or Path(spec).exists():
+            label, path = '', str(spec)
         rows = [dict(r) for r in load_results([Path(path)])]
         others = {r['method'] for r in rows if r['method'] != reference}
         for r in rows:
