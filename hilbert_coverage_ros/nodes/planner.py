@@ -69,7 +69,7 @@ class PlannerParams(MapParams):
     policy: str = param(
         'hppo_dir_give_way', "shipped policy name or path, or 'baseline:<name>' "
         '(actions.make_action_source); the default is H-PPO with the curve-direction feature '
-        'acting by the give-way rule (policies/hppo_dir_give_way: the weights of hppo_dir), '
+        "acting by the give-way rule (policies/hppo_dir_give_way: hppo_dir's recipe, seed 6), "
         "'hppo' the paper's variant")
     policy_seed: int = param(0, "seed of the 'baseline:random' walk", lo=0, hi=INT64_MAX)
     horizon_cells: int = param(8, 'moves per plan', lo=1, hi=MAX_PLAN_CELLS)
