@@ -233,10 +233,10 @@ class RobotPlanner:
         if keep_apart is not None:
             blocked = keep_apart.blocked
             ahead = self.plan.remaining[1:]
-            closed = blocked
+            closed = blocked[ahead[:, 1], ahead[:, 0]]
             if self.plan.yielding and keep_apart.passable is not None:
-                closed = blocked & ~keep_apart.passable
-            if reason is None and len(ahead) and closed[ahead[:, 1], ahead[:, 0]].any():
+                closed &= ~keep_apart.passable[ahead[:, 1], ahead[:, 0]]
+            if reason is None and closed.any():
                 reason = 'blocked'
             if reason is None and keep_apart.must_yield and self.idle:
                 reason = 'yield'
